@@ -1,0 +1,82 @@
+#pragma once
+// The 2D Laplace fast multipole method as a task graph: build once per geometry,
+// evaluate many times with new strengths (GMRES calls it tens of times per geometry).
+//
+// Computes at every target z (the sources themselves by default, a source's own term
+// left out, or separate target points)
+//   u(z) = Re sum_j [ c_j log(z - w_j) + d_j / (z - w_j) ],   grad u = conj(F'(z)),
+// to a requested relative accuracy eps (1e-14 .. 1e-2), with results in the caller's
+// order. The passes P2M, M2M, M2L, L2L, L2P and P2P run as nodes of one task graph over
+// groups of cells, so the near field overlaps the far field. Results do not depend on
+// the number of threads (bitwise).
+//
+//   std::vector<double> x = ..., y = ..., q = ...;
+//   mrf::FmmEvaluator fmm({x, y}, {.eps = 1e-6, .threads = 2});
+//   std::vector<double> u(x.size());
+//   std::vector<std::complex<double>> g(x.size());
+//   fmm.evaluate({.charge = q}, u, g);
+#include <complex>
+#include <memory>
+#include <span>
+#include <string>
+#include <vector>
+
+#include <mrfluid/engine/scheduler.hpp>
+#include <mrfluid/engine/task_graph.hpp>
+#include <mrfluid/fmm/interaction_lists.hpp>
+#include <mrfluid/fmm/parameters.hpp>
+#include <mrfluid/fmm/tree.hpp>
+#include <mrfluid/fmm/types.hpp>
+
+namespace mrf {
+
+struct FmmOptions {
+  double eps = 1e-6;        ///< target accuracy, relative to the largest value
+  int threads = 0;          ///< 0: all cores (ignored when a scheduler is given)
+  int order = 0;            ///< expansion terms; 0: chosen from eps
+  int leaf_size = 0;        ///< 0: chosen from eps
+  double theta = 0;         ///< acceptance parameter; 0: chosen from eps
+  int cells_per_task = 0;   ///< task granularity; 0: the measured default
+};
+
+/// Seconds spent building the plan, by stage.
+struct FmmSetupTimes {
+  double tree = 0, lists = 0, graph = 0;
+  double total() const { return tree + lists + graph; }
+};
+
+class FmmEvaluator {
+ public:
+  /// Targets are the sources themselves (self-interaction left out).
+  explicit FmmEvaluator(fmm::PointsView sources, FmmOptions options = {});
+  /// Separate targets.
+  FmmEvaluator(fmm::PointsView sources, fmm::PointsView targets, FmmOptions options = {});
+  /// On a shared scheduler; `targets` empty means self-interaction.
+  FmmEvaluator(std::shared_ptr<engine::Scheduler> scheduler, fmm::PointsView sources,
+               fmm::PointsView targets, FmmOptions options = {});
+  ~FmmEvaluator();
+  FmmEvaluator(const FmmEvaluator&) = delete;
+  FmmEvaluator& operator=(const FmmEvaluator&) = delete;
+
+  /// Potential and gradient (d_x u + i d_y u) at every target; either output may be
+  /// empty if not wanted. Throws std::invalid_argument on sizes that do not match or
+  /// non-finite strengths (naming the first).
+  void evaluate(fmm::StrengthsView strengths, std::span<double> potential,
+                std::span<fmm::complex> gradient);
+
+  std::size_t n_sources() const;
+  std::size_t n_targets() const;
+  const fmm::Parameters& parameters() const;
+  const fmm::Quadtree& tree() const;
+  const fmm::InteractionLists& lists() const;
+  FmmSetupTimes setup_times() const;
+  /// The task graph of one evaluation: dump it (dot()), trace it, read pass times.
+  engine::TaskGraph& graph();
+
+  struct Plan;
+
+ private:
+  std::unique_ptr<Plan> plan_;
+};
+
+}  // namespace mrf

@@ -1,0 +1,146 @@
+#include <mrfluid/fmm/expansions.hpp>
+
+#include <cassert>
+#include <cmath>
+
+namespace mrf::fmm {
+
+ExpansionTables::ExpansionTables(int order)
+    : p(order), m2l(order * order, 0.0), m2m(order * order, 0.0), l2l(order * order, 0.0) {
+  // Pascal's triangle up to row 2p.
+  const int n = 2 * order + 1;
+  std::vector<double> C(n * n, 0.0);
+  for (int i = 0; i < n; ++i) {
+    C[i * n] = 1;
+    for (int j = 1; j <= i; ++j) C[i * n + j] = C[(i - 1) * n + j - 1] + C[(i - 1) * n + j];
+  }
+  auto binom = [&](int a, int b) { return (b < 0 || b > a) ? 0.0 : C[a * n + b]; };
+  for (int l = 0; l < order; ++l)
+    for (int k = 0; k < order; ++k) {
+      if (k >= 1) m2l[l * order + k] = binom(l + k - 1, k - 1);
+      if (k >= 1 && k <= l) m2m[l * order + k] = binom(l - 1, k - 1);
+      if (k >= l) l2l[l * order + k] = binom(k, l);
+    }
+}
+
+// Lemma 2.1: a_0 = sum c_j; a_k = sum [ -c_j (w_j - c)^k / k + d_j (w_j - c)^(k-1) ].
+// In scaled form with rho = (w - c)/s: â_k = sum [ -c rho^k / k + (d/s) rho^(k-1) ].
+void p2m(const ExpansionTables& t, const SourceBlock& src, double cx, double cy, double s,
+         std::span<complex> a) {
+  const int p = t.p;
+  const bool charges = !src.charge.empty(), dipoles = !src.dipole_x.empty();
+  const double inv_s = 1.0 / s;
+  for (std::size_t j = 0; j < src.x.size(); ++j) {
+    const complex rho((src.x[j] - cx) * inv_s, (src.y[j] - cy) * inv_s);
+    const double q = charges ? src.charge[j] : 0.0;
+    const complex d = dipoles ? complex(src.dipole_x[j], src.dipole_y[j]) * inv_s : complex(0);
+    a[0] += q;
+    complex pw = 1.0;  // rho^(k-1)
+    for (int k = 1; k < p; ++k) {
+      a[k] += d * pw;
+      pw *= rho;
+      a[k] -= (q / k) * pw;
+    }
+  }
+}
+
+// Lemma 2.2 with z0 = c_child - c_parent:
+//   a'_l = -a_0 z0^l / l + sum_{k=1}^{l} a_k z0^(l-k) C(l-1, k-1);
+// scaled: â'_l = (z0/s_P)^l [ -a_0/l + sum_k C(l-1,k-1) â_k (s_C/z0)^k ].
+void m2m(const ExpansionTables& t, std::span<const complex> a, complex cc, double sc, complex cp,
+         double sp, std::span<complex> out) {
+  const int p = t.p;
+  const complex z0 = cc - cp;
+  const complex r = sc / z0, up = z0 / sp;
+  complex beta[128];
+  assert(p <= 128);
+  complex pw = 1.0;
+  for (int k = 1; k < p; ++k) {
+    pw *= r;
+    beta[k] = a[k] * pw;
+  }
+  out[0] += a[0];
+  complex upl = 1.0;
+  for (int l = 1; l < p; ++l) {
+    upl *= up;
+    complex sum = -a[0] / static_cast<double>(l);
+    const double* row = &t.m2m[l * p];
+    for (int k = 1; k <= l; ++k) sum += row[k] * beta[k];
+    out[l] += upl * sum;
+  }
+}
+
+// Lemma 2.3 with z0 = c_src - c_tgt:
+//   b_0 = a_0 log(-z0) + sum_k a_k (-1/z0)^k,
+//   b_l = -a_0 / (l z0^l) + z0^(-l) sum_k C(l+k-1, k-1) a_k (-1/z0)^k;
+// scaled with alpha_k = â_k (-s_S/z0)^k: b̂_l = (s_T/z0)^l [ -a_0/l + sum_k C(..) alpha_k ].
+void m2l(const ExpansionTables& t, std::span<const complex> a, complex cs, double ss, complex ct,
+         double st, std::span<complex> b) {
+  const int p = t.p;
+  const complex z0 = cs - ct;
+  const complex r = -ss / z0, down = st / z0;
+  complex alpha[128];
+  assert(p <= 128);
+  complex pw = 1.0;
+  for (int k = 1; k < p; ++k) {
+    pw *= r;
+    alpha[k] = a[k] * pw;
+  }
+  complex b0 = a[0].real() * std::log(-z0);
+  for (int k = 1; k < p; ++k) b0 += alpha[k];
+  b[0] += b0;
+  complex dl = 1.0;
+  for (int l = 1; l < p; ++l) {
+    dl *= down;
+    complex sum = -a[0] / static_cast<double>(l);
+    const double* row = &t.m2l[l * p];
+    for (int k = 1; k < p; ++k) sum += row[k] * alpha[k];
+    b[l] += dl * sum;
+  }
+}
+
+// Lemma 2.4 with z0 = c_child - c_parent: b'_l = sum_{k>=l} b_k C(k, l) z0^(k-l);
+// scaled with gamma_k = b̂_k (z0/s_P)^k: b̂'_l = (s_C/z0)^l sum_{k>=l} C(k,l) gamma_k.
+void l2l(const ExpansionTables& t, std::span<const complex> b, complex cp, double sp, complex cc,
+         double sc, std::span<complex> out) {
+  const int p = t.p;
+  const complex z0 = cc - cp;
+  const complex r = z0 / sp, down = sc / z0;
+  complex gamma[128];
+  assert(p <= 128);
+  complex pw = 1.0;
+  for (int k = 0; k < p; ++k) {
+    gamma[k] = b[k] * pw;
+    pw *= r;
+  }
+  complex dl = 1.0;
+  for (int l = 0; l < p; ++l) {
+    complex sum = 0;
+    const double* row = &t.l2l[l * p];
+    for (int k = l; k < p; ++k) sum += row[k] * gamma[k];
+    out[l] += dl * sum;
+    dl *= down;
+  }
+}
+
+// F(z) = sum b̂_l rho^l, F'(z) = (1/s) sum l b̂_l rho^(l-1), rho = (z - c)/s (Horner).
+void l2p(const ExpansionTables& t, std::span<const complex> b, double cx, double cy, double s,
+         std::span<const double> tx, std::span<const double> ty, std::span<double> pot,
+         std::span<double> gx, std::span<double> gy) {
+  const int p = t.p;
+  const double inv_s = 1.0 / s;
+  for (std::size_t i = 0; i < tx.size(); ++i) {
+    const complex rho((tx[i] - cx) * inv_s, (ty[i] - cy) * inv_s);
+    complex F = b[p - 1], dF = 0;
+    for (int l = p - 2; l >= 0; --l) {
+      dF = dF * rho + F;
+      F = F * rho + b[l];
+    }
+    dF *= inv_s;
+    pot[i] += F.real();
+    gx[i] += dF.real();
+    gy[i] -= dF.imag();
+  }
+}
+
+}  // namespace mrf::fmm

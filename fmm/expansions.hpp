@@ -1,0 +1,50 @@
+#pragma once
+// Multipole and local expansions of the 2D Laplace kernel and their translations
+// (Greengard & Rokhlin 1987, Lemmas 2.1-2.4), the far-field half of the FMM.
+//
+// A cell with centre c and half-side s holds p coefficients, stored scaled by s so
+// that deep trees neither overflow nor underflow:
+//   multipole  F(z) = a_0 log(z - c) + sum_{k=1}^{p-1} a_k / (z - c)^k,   â_k = a_k / s^k
+//   local      F(z) = sum_{l=0}^{p-1} b_l (z - c)^l,                       b̂_l = b_l s^l
+// The potential is Re F and the gradient conj(F') (SPEC §2.3).
+//
+// All kernels are plain functions on spans of coefficients; they add into their output.
+#include <span>
+#include <vector>
+
+#include <mrfluid/fmm/p2p.hpp>
+#include <mrfluid/fmm/types.hpp>
+
+namespace mrf::fmm {
+
+/// Binomial coefficients of the translations for an order p, computed once per plan.
+struct ExpansionTables {
+  explicit ExpansionTables(int order);
+  int p;
+  std::vector<double> m2l;  ///< [l*p + k] = C(l+k-1, k-1), k >= 1
+  std::vector<double> m2m;  ///< [l*p + k] = C(l-1, k-1),   1 <= k <= l
+  std::vector<double> l2l;  ///< [l*p + k] = C(k, l),       k >= l
+};
+
+/// Sources -> multipole about centre (cx, cy) with scale s.
+void p2m(const ExpansionTables& t, const SourceBlock& src, double cx, double cy, double s,
+         std::span<complex> multipole);
+
+/// Child multipole (centre c_child, scale s_child) -> parent multipole.
+void m2m(const ExpansionTables& t, std::span<const complex> child, complex c_child, double s_child,
+         complex c_parent, double s_parent, std::span<complex> parent);
+
+/// Source multipole -> target local. The cells must be well separated.
+void m2l(const ExpansionTables& t, std::span<const complex> multipole, complex c_src, double s_src,
+         complex c_tgt, double s_tgt, std::span<complex> local);
+
+/// Parent local -> child local.
+void l2l(const ExpansionTables& t, std::span<const complex> parent, complex c_parent,
+         double s_parent, complex c_child, double s_child, std::span<complex> child);
+
+/// Local expansion -> potential and gradient at targets (added).
+void l2p(const ExpansionTables& t, std::span<const complex> local, double cx, double cy, double s,
+         std::span<const double> tx, std::span<const double> ty, std::span<double> pot,
+         std::span<double> gx, std::span<double> gy);
+
+}  // namespace mrf::fmm

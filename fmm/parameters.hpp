@@ -1,0 +1,17 @@
+#pragma once
+// Accuracy -> FMM parameters. Users give a relative accuracy eps; the expansion order,
+// the leaf size and the acceptance parameter theta are chosen from it (as FMM3D's eps
+// or ESPResSo's accuracy=). The choices come from measured errors and timings
+// (perf/RESULTS.md); every eps in [1e-14, 1e-2] is covered by tests/fmm.
+namespace mrf::fmm {
+
+struct Parameters {
+  int order = 0;       ///< number of expansion terms p
+  int leaf_size = 0;   ///< a cell with more sources or targets than this is split
+  double theta = 0;    ///< M2L when (r_S + r_T) <= theta |c_S - c_T|
+};
+
+/// Parameters for a target relative accuracy eps (clamped to [1e-15, 1e-1]).
+Parameters parameters_for(double eps);
+
+}  // namespace mrf::fmm

@@ -1,0 +1,259 @@
+#include <mrfluid/fmm/tree.hpp>
+
+#include <oneapi/tbb/parallel_for.h>
+#include <oneapi/tbb/parallel_reduce.h>
+#include <oneapi/tbb/parallel_sort.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+#include <string>
+#include <utility>
+
+namespace mrf::fmm {
+namespace {
+
+// Spreads the low 32 bits of v so that bit i lands on bit 2i (Morton interleave).
+std::uint64_t spread_bits(std::uint64_t v) {
+  v &= 0xffffffffULL;
+  v = (v | (v << 16)) & 0x0000ffff0000ffffULL;
+  v = (v | (v << 8)) & 0x00ff00ff00ff00ffULL;
+  v = (v | (v << 4)) & 0x0f0f0f0f0f0f0f0fULL;
+  v = (v | (v << 2)) & 0x3333333333333333ULL;
+  v = (v | (v << 1)) & 0x5555555555555555ULL;
+  return v;
+}
+
+std::uint64_t compact_bits(std::uint64_t v) {
+  v &= 0x5555555555555555ULL;
+  v = (v | (v >> 1)) & 0x3333333333333333ULL;
+  v = (v | (v >> 2)) & 0x0f0f0f0f0f0f0f0fULL;
+  v = (v | (v >> 4)) & 0x00ff00ff00ff00ffULL;
+  v = (v | (v >> 8)) & 0x0000ffff0000ffffULL;
+  v = (v | (v >> 16)) & 0x00000000ffffffffULL;
+  return v;
+}
+
+struct Box {
+  double xmin = std::numeric_limits<double>::infinity();
+  double xmax = -std::numeric_limits<double>::infinity();
+  double ymin = std::numeric_limits<double>::infinity();
+  double ymax = -std::numeric_limits<double>::infinity();
+  void add(const Box& o) {
+    xmin = std::min(xmin, o.xmin);
+    xmax = std::max(xmax, o.xmax);
+    ymin = std::min(ymin, o.ymin);
+    ymax = std::max(ymax, o.ymax);
+  }
+};
+
+void check_finite(PointsView p, const char* what) {
+  if (p.y.size() != p.x.size())
+    throw std::invalid_argument(std::string("fmm: ") + what + " x and y have different lengths");
+  const std::size_t bad = tbb::parallel_reduce(
+      tbb::blocked_range<std::size_t>(0, p.size(), 4096), p.size(),
+      [&](const tbb::blocked_range<std::size_t>& r, std::size_t first) {
+        for (std::size_t i = r.begin(); i < r.end() && i < first; ++i)
+          if (!std::isfinite(p.x[i]) || !std::isfinite(p.y[i])) return i;
+        return first;
+      },
+      [](std::size_t a, std::size_t b) { return std::min(a, b); });
+  if (bad < p.size())
+    throw std::invalid_argument(std::string("fmm: ") + what + " point " + std::to_string(bad) +
+                                " has a non-finite coordinate (" + std::to_string(p.x[bad]) +
+                                ", " + std::to_string(p.y[bad]) + ")");
+}
+
+Box bounding_box(PointsView p) {
+  return tbb::parallel_reduce(
+      tbb::blocked_range<std::size_t>(0, p.size(), 4096), Box{},
+      [&](const tbb::blocked_range<std::size_t>& r, Box b) {
+        for (std::size_t i = r.begin(); i < r.end(); ++i) {
+          b.xmin = std::min(b.xmin, p.x[i]);
+          b.xmax = std::max(b.xmax, p.x[i]);
+          b.ymin = std::min(b.ymin, p.y[i]);
+          b.ymax = std::max(b.ymax, p.y[i]);
+        }
+        return b;
+      },
+      [](Box a, const Box& b) {
+        a.add(b);
+        return a;
+      });
+}
+
+struct Frame {
+  double x0, y0, side;  // lower-left corner and side of the root square
+};
+
+// Sorts points by Morton key; returns the keys in sorted order and fills the sorted
+// coordinates and the permutation. (key, index) pairs are unique, so the order does
+// not depend on the sort's scheduling.
+std::vector<std::uint64_t> sort_points(PointsView p, const Frame& f, std::vector<double>& xs,
+                                       std::vector<double>& ys, std::vector<std::int32_t>& index) {
+  const std::size_t n = p.size();
+  std::vector<std::pair<std::uint64_t, std::int32_t>> keyed(n);
+  const double scale = static_cast<double>(1ULL << max_tree_level) / f.side;
+  const double top = static_cast<double>((1ULL << max_tree_level) - 1);
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 4096), [&](const auto& r) {
+    for (std::size_t i = r.begin(); i < r.end(); ++i) {
+      const double qx = std::clamp(std::floor((p.x[i] - f.x0) * scale), 0.0, top);
+      const double qy = std::clamp(std::floor((p.y[i] - f.y0) * scale), 0.0, top);
+      const auto ix = static_cast<std::uint64_t>(qx), iy = static_cast<std::uint64_t>(qy);
+      keyed[i] = {spread_bits(ix) | (spread_bits(iy) << 1), static_cast<std::int32_t>(i)};
+    }
+  });
+  tbb::parallel_sort(keyed.begin(), keyed.end());
+  std::vector<std::uint64_t> keys(n);
+  xs.resize(n);
+  ys.resize(n);
+  index.resize(n);
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 4096), [&](const auto& r) {
+    for (std::size_t i = r.begin(); i < r.end(); ++i) {
+      keys[i] = keyed[i].first;
+      index[i] = keyed[i].second;
+      xs[i] = p.x[keyed[i].second];
+      ys[i] = p.y[keyed[i].second];
+    }
+  });
+  return keys;
+}
+
+// First position in [begin, end) of `keys` whose key is >= k.
+std::int32_t lower(const std::vector<std::uint64_t>& keys, std::int32_t begin, std::int32_t end,
+                   std::uint64_t k) {
+  return static_cast<std::int32_t>(
+      std::lower_bound(keys.begin() + begin, keys.begin() + end, k) - keys.begin());
+}
+
+}  // namespace
+
+Quadtree build_quadtree(PointsView sources, PointsView targets, int leaf_size) {
+  if (leaf_size < 1) throw std::invalid_argument("fmm: leaf_size must be at least 1");
+  if (sources.size() > static_cast<std::size_t>(std::numeric_limits<std::int32_t>::max()) ||
+      targets.size() > static_cast<std::size_t>(std::numeric_limits<std::int32_t>::max()))
+    throw std::invalid_argument("fmm: more than 2^31 points");
+  check_finite(sources, "source");
+  check_finite(targets, "target");
+
+  Quadtree t;
+  t.self = targets.size() == 0;
+  t.leaf_size = leaf_size;
+
+  Box box = bounding_box(sources);
+  if (!t.self) box.add(bounding_box(targets));
+  Frame f{0.0, 0.0, 2.0};
+  if (box.xmin <= box.xmax) {
+    const double cx = 0.5 * (box.xmin + box.xmax), cy = 0.5 * (box.ymin + box.ymax);
+    double side = std::max(box.xmax - box.xmin, box.ymax - box.ymin);
+    // Pad so that every point quantises strictly inside; a degenerate box (one point,
+    // or all coincident) gets a unit side scaled to the coordinates' magnitude.
+    const double mag = std::max({std::abs(cx), std::abs(cy), 1e-300});
+    if (side <= 1e-12 * mag) side = std::max(mag, 1.0);
+    side *= 1.0 + 1e-9;
+    f = {cx - 0.5 * side, cy - 0.5 * side, side};
+  }
+
+  const std::vector<std::uint64_t> skeys = sort_points(sources, f, t.src_x, t.src_y, t.src_index);
+  std::vector<std::uint64_t> tkeys;
+  if (!t.self) tkeys = sort_points(targets, f, t.tgt_x, t.tgt_y, t.tgt_index);
+  const std::vector<std::uint64_t>& tk = t.self ? skeys : tkeys;
+
+  // Level-by-level construction. prefix[c] is the Morton prefix of cell c at its level.
+  std::vector<std::uint64_t> prefix;
+  Cell root;
+  root.cx = f.x0 + 0.5 * f.side;
+  root.cy = f.y0 + 0.5 * f.side;
+  root.half = 0.5 * f.side;
+  root.src_end = static_cast<std::int32_t>(t.src_x.size());
+  root.tgt_end = static_cast<std::int32_t>(t.self ? t.src_x.size() : t.tgt_x.size());
+  t.cells.push_back(root);
+  prefix.push_back(0);
+  t.level_begin = {0, 1};
+
+  for (int level = 0; level < max_tree_level; ++level) {
+    const std::int32_t b = t.level_begin[level], e = t.level_begin[level + 1];
+    const int shift = 2 * (max_tree_level - level - 1);
+    // Each cell's four quadrants: source and target boundaries (5 each).
+    std::vector<std::array<std::int32_t, 10>> split(e - b);
+    tbb::parallel_for(tbb::blocked_range<std::int32_t>(b, e, 64), [&](const auto& r) {
+      for (std::int32_t c = r.begin(); c < r.end(); ++c) {
+        const Cell& cell = t.cells[c];
+        auto& s = split[c - b];
+        s.fill(-1);
+        if (cell.n_src() <= leaf_size && cell.n_tgt() <= leaf_size) continue;
+        for (int q = 0; q <= 4; ++q) {
+          const std::uint64_t k = ((prefix[c] << 2) + q) << shift;
+          s[q] = q == 4 ? cell.src_end : lower(skeys, cell.src_begin, cell.src_end, k);
+          s[5 + q] = q == 4 ? cell.tgt_end : lower(tk, cell.tgt_begin, cell.tgt_end, k);
+        }
+      }
+    });
+    bool any = false;
+    for (std::int32_t c = b; c < e; ++c) {
+      const auto& s = split[c - b];
+      if (s[0] < 0) continue;
+      t.cells[c].child_begin = static_cast<std::int32_t>(t.cells.size());
+      for (int q = 0; q < 4; ++q) {
+        if (s[q + 1] == s[q] && s[6 + q] == s[5 + q]) continue;  // empty quadrant
+        const std::uint64_t p = (prefix[c] << 2) + q;
+        Cell ch;
+        ch.level = level + 1;
+        ch.parent = c;
+        ch.half = 0.5 * t.cells[c].half;
+        const auto ix = static_cast<double>(compact_bits(p));
+        const auto iy = static_cast<double>(compact_bits(p >> 1));
+        ch.cx = f.x0 + (ix + 0.5) * 2.0 * ch.half;
+        ch.cy = f.y0 + (iy + 0.5) * 2.0 * ch.half;
+        ch.src_begin = s[q];
+        ch.src_end = s[q + 1];
+        ch.tgt_begin = s[5 + q];
+        ch.tgt_end = s[6 + q];
+        t.cells.push_back(ch);
+        prefix.push_back(p);
+        any = true;
+      }
+      t.cells[c].child_end = static_cast<std::int32_t>(t.cells.size());
+    }
+    if (!any) break;
+    t.level_begin.push_back(static_cast<std::int32_t>(t.cells.size()));
+  }
+
+  // Radii, bottom-up: exact for leaves, for a parent the tighter of the bound through
+  // its children and the half-diagonal of its square.
+  const auto& tx = t.target_x();
+  const auto& ty = t.target_y();
+  for (int level = t.levels() - 1; level >= 0; --level) {
+    tbb::parallel_for(
+        tbb::blocked_range<std::int32_t>(t.level_begin[level], t.level_begin[level + 1], 64),
+        [&](const auto& r) {
+          for (std::int32_t c = r.begin(); c < r.end(); ++c) {
+            Cell& cell = t.cells[c];
+            double rs = 0, rt = 0;
+            if (cell.is_leaf()) {
+              for (std::int32_t i = cell.src_begin; i < cell.src_end; ++i)
+                rs = std::max(rs, std::hypot(t.src_x[i] - cell.cx, t.src_y[i] - cell.cy));
+              for (std::int32_t i = cell.tgt_begin; i < cell.tgt_end; ++i)
+                rt = std::max(rt, std::hypot(tx[i] - cell.cx, ty[i] - cell.cy));
+            } else {
+              for (std::int32_t k = cell.child_begin; k < cell.child_end; ++k) {
+                const Cell& ch = t.cells[k];
+                const double d = std::hypot(ch.cx - cell.cx, ch.cy - cell.cy);
+                if (ch.n_src() > 0) rs = std::max(rs, d + ch.src_radius);
+                if (ch.n_tgt() > 0) rt = std::max(rt, d + ch.tgt_radius);
+              }
+              const double diag = cell.half * std::sqrt(2.0);
+              rs = std::min(rs, diag);
+              rt = std::min(rt, diag);
+            }
+            cell.src_radius = rs;
+            cell.tgt_radius = rt;
+          }
+        });
+  }
+  return t;
+}
+
+}  // namespace mrf::fmm

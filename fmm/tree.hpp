@@ -1,0 +1,62 @@
+#pragma once
+// Adaptive quadtree over source and target points.
+//
+// Cells are stored level by level, each level in Morton (Z) order, so that a group of
+// cells is a contiguous index range and a cell's children are contiguous at the next
+// level. A cell is split while it holds more than `leaf_size` sources or targets; only
+// non-empty children exist, so the tree adapts to clusters, circles, lines and
+// elongated boxes. Points are sorted by Morton key; the permutations map tree order
+// back to the caller's order.
+//
+//   mrf::fmm::Quadtree tree = mrf::fmm::build_quadtree(sources, targets, 40);
+//   // tree.cells[c].src_begin .. src_end index tree.src_x / tree.src_y
+#include <cstdint>
+#include <vector>
+
+#include <mrfluid/fmm/types.hpp>
+
+namespace mrf::fmm {
+
+struct Cell {
+  double cx = 0, cy = 0;      ///< geometric centre (expansion centre)
+  double half = 0;            ///< half the side of the square cell
+  double src_radius = 0;      ///< bound on |w - centre| over the cell's sources
+  double tgt_radius = 0;      ///< bound on |z - centre| over the cell's targets
+  std::int32_t level = 0;
+  std::int32_t parent = -1;
+  std::int32_t child_begin = 0, child_end = 0;  ///< children (contiguous), empty for a leaf
+  std::int32_t src_begin = 0, src_end = 0;      ///< sources in tree order
+  std::int32_t tgt_begin = 0, tgt_end = 0;      ///< targets in tree order
+  bool is_leaf() const { return child_begin == child_end; }
+  std::int32_t n_src() const { return src_end - src_begin; }
+  std::int32_t n_tgt() const { return tgt_end - tgt_begin; }
+};
+
+struct Quadtree {
+  std::vector<Cell> cells;                 ///< level by level, Morton order in a level
+  std::vector<std::int32_t> level_begin;   ///< cells of level l: [level_begin[l], level_begin[l+1])
+  std::vector<double> src_x, src_y;        ///< sources in tree order
+  std::vector<double> tgt_x, tgt_y;        ///< targets in tree order (empty when self)
+  std::vector<std::int32_t> src_index;     ///< tree order -> caller's source index
+  std::vector<std::int32_t> tgt_index;     ///< tree order -> caller's target index
+  bool self = true;                        ///< targets are the sources themselves
+  int leaf_size = 0;
+
+  int levels() const { return static_cast<int>(level_begin.size()) - 1; }
+  std::size_t n_src() const { return src_x.size(); }
+  std::size_t n_tgt() const { return self ? src_x.size() : tgt_x.size(); }
+  const std::vector<double>& target_x() const { return self ? src_x : tgt_x; }
+  const std::vector<double>& target_y() const { return self ? src_y : tgt_y; }
+};
+
+/// Deepest level: keys hold 31 bits per coordinate. Points closer than
+/// (box side) / 2^31 share a leaf, which may then exceed leaf_size.
+inline constexpr int max_tree_level = 31;
+
+/// Builds the tree. `targets` empty means the targets are the sources (self-interaction).
+/// Throws std::invalid_argument naming the first non-finite coordinate.
+/// Runs in parallel on the calling task arena; the result does not depend on the
+/// number of threads.
+Quadtree build_quadtree(PointsView sources, PointsView targets, int leaf_size);
+
+}  // namespace mrf::fmm

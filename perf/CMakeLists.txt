@@ -1,0 +1,5 @@
+find_package(CLI11 REQUIRED)
+find_package(nlohmann_json REQUIRED)
+add_executable(fmm_bench fmm_bench.cpp)
+target_link_libraries(fmm_bench PRIVATE mrfluid::mrfluid mrfluid_testing CLI11::CLI11
+                      nlohmann_json::nlohmann_json mrfluid_settings)
