@@ -1,15 +1,15 @@
-#include <mrfluid/engine/fmm_evaluator.hpp>
-
 #include <oneapi/tbb/parallel_for.h>
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
-#include <stdexcept>
-#include <string>
-
+#include <mrfluid/engine/fmm_evaluator.hpp>
+#include <mrfluid/engine/fmm_graph.hpp>
 #include <mrfluid/fmm/expansions.hpp>
 #include <mrfluid/fmm/p2p.hpp>
+#include <stdexcept>
+#include <string>
 
 namespace mrf {
 namespace {
@@ -24,12 +24,6 @@ double seconds_since(Clock::time_point t0) {
 // Default task granularity, chosen by measurement (perf/RESULTS.md).
 constexpr int default_cells_per_task = 32;
 
-struct Group {
-  int level;
-  std::int32_t begin, end;  // cells
-  int index_in_level;
-};
-
 }  // namespace
 
 struct FmmEvaluator::Plan {
@@ -41,8 +35,7 @@ struct FmmEvaluator::Plan {
   std::unique_ptr<engine::TaskGraph> graph;
   FmmSetupTimes times;
 
-  std::vector<Group> groups;
-  std::vector<std::int32_t> group_of;  // cell -> group
+  engine::FmmGroups groups;
 
   // Per evaluation, in tree order.
   std::vector<double> charge, dipole_x, dipole_y;
@@ -65,8 +58,8 @@ struct FmmEvaluator::Plan {
   fmm::SourceBlock sources(const fmm::Cell& c) const {
     const auto b = static_cast<std::size_t>(c.src_begin);
     const auto n = static_cast<std::size_t>(c.n_src());
-    fmm::SourceBlock s{std::span(tree.src_x).subspan(b, n), std::span(tree.src_y).subspan(b, n),
-                       {}, {}, {}};
+    fmm::SourceBlock s{
+        std::span(tree.src_x).subspan(b, n), std::span(tree.src_y).subspan(b, n), {}, {}, {}};
     if (has_charge) s.charge = std::span(charge).subspan(b, n);
     if (has_dipole) {
       s.dipole_x = std::span(dipole_x).subspan(b, n);
@@ -75,201 +68,62 @@ struct FmmEvaluator::Plan {
     return s;
   }
 
-  // ---- The passes, one group of cells at a time. Each only writes its own cells. ----
+  // ---- The Laplace kernel of the passes (see fmm_graph.hpp), one cell at a time. ----
 
-  void p2m(const Group& g) {
-    for (std::int32_t c = g.begin; c < g.end; ++c) {
-      const fmm::Cell& cell = tree.cells[c];
-      if (!cell.is_leaf()) continue;
-      auto a = mp(c);
-      std::fill(a.begin(), a.end(), complex(0));
-      if (cell.n_src() > 0) fmm::p2m(*tables, sources(cell), cell.cx, cell.cy, cell.half, a);
+  void p2m(std::int32_t c) {
+    const fmm::Cell& cell = tree.cells[c];
+    auto a = mp(c);
+    std::fill(a.begin(), a.end(), complex(0));
+    if (cell.n_src() > 0) fmm::p2m(*tables, sources(cell), cell.cx, cell.cy, cell.half, a);
+  }
+  void m2m(std::int32_t c) {
+    const fmm::Cell& cell = tree.cells[c];
+    auto a = mp(c);
+    std::fill(a.begin(), a.end(), complex(0));
+    for (std::int32_t k = cell.child_begin; k < cell.child_end; ++k) {
+      const fmm::Cell& ch = tree.cells[k];
+      if (ch.n_src() > 0) fmm::m2m(*tables, mp(k), centre(ch), ch.half, centre(cell), cell.half, a);
     }
   }
-  void m2m(const Group& g) {
-    for (std::int32_t c = g.begin; c < g.end; ++c) {
-      const fmm::Cell& cell = tree.cells[c];
-      if (cell.is_leaf()) continue;
-      auto a = mp(c);
-      std::fill(a.begin(), a.end(), complex(0));
-      for (std::int32_t k = cell.child_begin; k < cell.child_end; ++k) {
-        const fmm::Cell& ch = tree.cells[k];
-        if (ch.n_src() > 0) fmm::m2m(*tables, mp(k), centre(ch), ch.half, centre(cell), cell.half, a);
-      }
+  void m2l(std::int32_t c) {
+    const fmm::Cell& cell = tree.cells[c];
+    auto b = lc(c);
+    std::fill(b.begin(), b.end(), complex(0));
+    for (const std::int32_t* s = lists.m2l.begin(c); s != lists.m2l.end(c); ++s) {
+      const fmm::Cell& src = tree.cells[*s];
+      fmm::m2l(*tables, mp(*s), centre(src), src.half, centre(cell), cell.half, b);
     }
   }
-  void m2l(const Group& g) {
-    for (std::int32_t c = g.begin; c < g.end; ++c) {
-      const fmm::Cell& cell = tree.cells[c];
-      auto b = lc(c);
-      std::fill(b.begin(), b.end(), complex(0));
-      for (const std::int32_t* s = lists.m2l.begin(c); s != lists.m2l.end(c); ++s) {
-        const fmm::Cell& src = tree.cells[*s];
-        fmm::m2l(*tables, mp(*s), centre(src), src.half, centre(cell), cell.half, b);
-      }
-    }
+  void l2l(std::int32_t c) {
+    const fmm::Cell& cell = tree.cells[c];
+    const fmm::Cell& par = tree.cells[cell.parent];
+    fmm::l2l(*tables, lc(cell.parent), centre(par), par.half, centre(cell), cell.half, lc(c));
   }
-  void l2l(const Group& g) {
-    for (std::int32_t c = g.begin; c < g.end; ++c) {
-      const fmm::Cell& cell = tree.cells[c];
-      if (cell.parent < 0 || cell.n_tgt() == 0) continue;
-      const fmm::Cell& par = tree.cells[cell.parent];
-      fmm::l2l(*tables, lc(cell.parent), centre(par), par.half, centre(cell), cell.half, lc(c));
-    }
-  }
-  void p2p(const Group& g) {
-    const auto& tx = tree.target_x();
-    const auto& ty = tree.target_y();
-    for (std::int32_t c = g.begin; c < g.end; ++c) {
-      const fmm::Cell& cell = tree.cells[c];
-      if (!cell.is_leaf() || cell.n_tgt() == 0) continue;
-      const auto b = static_cast<std::size_t>(cell.tgt_begin);
-      const auto n = static_cast<std::size_t>(cell.n_tgt());
-      std::fill_n(pot.begin() + b, n, 0.0);
-      std::fill_n(gx.begin() + b, n, 0.0);
-      std::fill_n(gy.begin() + b, n, 0.0);
-      for (const std::int32_t* s = lists.p2p.begin(c); s != lists.p2p.end(c); ++s)
-        fmm::p2p(sources(tree.cells[*s]), std::span(tx).subspan(b, n), std::span(ty).subspan(b, n),
-                 std::span(pot).subspan(b, n), std::span(gx).subspan(b, n),
-                 std::span(gy).subspan(b, n));
-    }
-  }
-  void l2p(const Group& g) {
-    const auto& tx = tree.target_x();
-    const auto& ty = tree.target_y();
-    const auto& index = tree.self ? tree.src_index : tree.tgt_index;
-    for (std::int32_t c = g.begin; c < g.end; ++c) {
-      const fmm::Cell& cell = tree.cells[c];
-      if (!cell.is_leaf() || cell.n_tgt() == 0) continue;
-      const auto b = static_cast<std::size_t>(cell.tgt_begin);
-      const auto n = static_cast<std::size_t>(cell.n_tgt());
-      fmm::l2p(*tables, lc(c), cell.cx, cell.cy, cell.half, std::span(tx).subspan(b, n),
-               std::span(ty).subspan(b, n), std::span(pot).subspan(b, n),
+  void p2p(std::int32_t c) {
+    const fmm::Cell& cell = tree.cells[c];
+    const auto b = static_cast<std::size_t>(cell.tgt_begin);
+    const auto n = static_cast<std::size_t>(cell.n_tgt());
+    const auto tx = std::span(tree.target_x()).subspan(b, n);
+    const auto ty = std::span(tree.target_y()).subspan(b, n);
+    std::fill_n(pot.begin() + b, n, 0.0);
+    std::fill_n(gx.begin() + b, n, 0.0);
+    std::fill_n(gy.begin() + b, n, 0.0);
+    for (const std::int32_t* s = lists.p2p.begin(c); s != lists.p2p.end(c); ++s)
+      fmm::p2p(sources(tree.cells[*s]), tx, ty, std::span(pot).subspan(b, n),
                std::span(gx).subspan(b, n), std::span(gy).subspan(b, n));
-      for (std::size_t i = b; i < b + n; ++i) {
-        if (!out_pot.empty()) out_pot[index[i]] = pot[i];
-        if (!out_grad.empty()) out_grad[index[i]] = complex(gx[i], gy[i]);
-      }
-    }
   }
-
-  // ---- The task graph, built in one place from the table of passes. ----
-
-  // Groups whose cells are the cells [begin, end) (contiguous within one level).
-  void groups_of_range(std::int32_t begin, std::int32_t end, std::vector<std::int32_t>& out) const {
-    if (begin >= end) return;
-    for (std::int32_t g = group_of[begin]; g <= group_of[end - 1]; ++g) out.push_back(g);
-  }
-
-  void build_groups(int cells_per_task) {
-    group_of.assign(tree.cells.size(), 0);
-    for (int l = 0; l < tree.levels(); ++l) {
-      int k = 0;
-      for (std::int32_t b = tree.level_begin[l]; b < tree.level_begin[l + 1]; b += cells_per_task) {
-        const std::int32_t e = std::min(b + cells_per_task, tree.level_begin[l + 1]);
-        for (std::int32_t c = b; c < e; ++c) group_of[c] = static_cast<std::int32_t>(groups.size());
-        groups.push_back({l, b, e, k++});
-      }
-    }
-  }
-
-  void build_graph() {
-    graph = std::make_unique<engine::TaskGraph>(scheduler);
-    engine::TaskGraph& G = *graph;
-    auto MP = [&](std::int32_t g) { return G.block("multipole", g); };
-    auto LC = [&](std::int32_t g) { return G.block("local", g); };
-    auto NEAR = [&](std::int32_t g) { return G.block("near", g); };
-    auto OUT = [&](std::int32_t g) { return G.block("output", g); };
-
-    auto has = [&](const Group& g, auto pred) {
-      for (std::int32_t c = g.begin; c < g.end; ++c)
-        if (pred(tree.cells[c])) return true;
-      return false;
-    };
-    auto leaf = [](const fmm::Cell& c) { return c.is_leaf(); };
-    auto inner = [](const fmm::Cell& c) { return !c.is_leaf(); };
-    auto leaf_target = [](const fmm::Cell& c) { return c.is_leaf() && c.n_tgt() > 0; };
-    auto target = [](const fmm::Cell& c) { return c.n_tgt() > 0; };
-
-    // Blocks each pass touches, per group.
-    using Blocks = std::vector<engine::Block>;
-    auto child_multipoles = [&](const Group& g) {
-      std::vector<std::int32_t> gs;
-      for (std::int32_t c = g.begin; c < g.end; ++c) {
-        const fmm::Cell& cell = tree.cells[c];
-        if (!cell.is_leaf()) groups_of_range(cell.child_begin, cell.child_end, gs);
-      }
-      Blocks out;
-      for (auto s : gs) out.push_back(MP(s));
-      return out;
-    };
-    auto source_multipoles = [&](const Group& g) {
-      Blocks out;
-      for (std::int32_t c = g.begin; c < g.end; ++c)
-        for (const std::int32_t* s = lists.m2l.begin(c); s != lists.m2l.end(c); ++s)
-          out.push_back(MP(group_of[*s]));
-      return out;
-    };
-    auto parent_locals = [&](const Group& g) {
-      Blocks out;
-      for (std::int32_t c = g.begin; c < g.end; ++c)
-        if (tree.cells[c].parent >= 0) out.push_back(LC(group_of[tree.cells[c].parent]));
-      return out;
-    };
-    auto nothing = [](const Group&, std::int32_t) { return Blocks{}; };
-
-    using Pass = void (Plan::*)(const Group&);
-    struct PassRow {
-      const char* name;
-      int priority;  // the upward pass and M2L are the critical path; P2P is filler
-      bool (*applies)(const fmm::Cell&);
-      std::function<Blocks(const Group&, std::int32_t)> reads, writes;
-      Pass body;
-      bool bottom_up;  // visit levels from the leaves up
-    };
-    // clang-format off
-    const PassRow table[] = {
-      {"p2m", 3, leaf,        nothing,
-                              [&](const Group&, std::int32_t g) { return Blocks{MP(g)}; },
-                              &Plan::p2m, true},
-      {"m2m", 3, inner,       [&](const Group& g, std::int32_t) { return child_multipoles(g); },
-                              [&](const Group&, std::int32_t g) { return Blocks{MP(g)}; },
-                              &Plan::m2m, true},
-      {"m2l", 2, target,      [&](const Group& g, std::int32_t) { return source_multipoles(g); },
-                              [&](const Group&, std::int32_t g) { return Blocks{LC(g)}; },
-                              &Plan::m2l, false},
-      {"l2l", 1, target,      [&](const Group& g, std::int32_t) { return parent_locals(g); },
-                              [&](const Group&, std::int32_t g) { return Blocks{LC(g)}; },
-                              &Plan::l2l, false},
-      {"p2p", 0, leaf_target, nothing,
-                              [&](const Group&, std::int32_t g) { return Blocks{NEAR(g)}; },
-                              &Plan::p2p, false},
-      {"l2p", 1, leaf_target, [&](const Group&, std::int32_t g) { return Blocks{LC(g), NEAR(g)}; },
-                              [&](const Group&, std::int32_t g) { return Blocks{NEAR(g), OUT(g)}; },
-                              &Plan::l2p, false},
-    };
-    // clang-format on
-
-    // Program order: pass by pass (table order); within a pass, level by level. The
-    // passes that go up run from the deepest level; the rest from the root.
-    for (const PassRow& row : table) {
-      for (int li = 0; li < tree.levels(); ++li) {
-        const int level = row.bottom_up ? tree.levels() - 1 - li : li;
-        for (std::int32_t gi = 0; gi < static_cast<std::int32_t>(groups.size()); ++gi) {
-          const Group& g = groups[gi];
-          if (g.level != level || !has(g, row.applies)) continue;
-          if (row.body == &Plan::l2l && level == 0) continue;  // the root has no parent
-          Blocks reads = row.reads(g, gi);
-          std::sort(reads.begin(), reads.end(), [](auto& a, auto& b) {
-            return a.kind != b.kind ? a.kind < b.kind : a.index < b.index;
-          });
-          reads.erase(std::unique(reads.begin(), reads.end()), reads.end());
-          const std::string name = std::string(row.name) + " l" + std::to_string(level) + " g" +
-                                   std::to_string(g.index_in_level);
-          G.add(name, row.name, row.priority, reads, row.writes(g, gi),
-                [this, body = row.body, gi] { (this->*body)(groups[gi]); });
-        }
-      }
+  void l2p(std::int32_t c) {
+    const fmm::Cell& cell = tree.cells[c];
+    const auto& index = tree.self ? tree.src_index : tree.tgt_index;
+    const auto b = static_cast<std::size_t>(cell.tgt_begin);
+    const auto n = static_cast<std::size_t>(cell.n_tgt());
+    fmm::l2p(*tables, lc(c), cell.cx, cell.cy, cell.half, std::span(tree.target_x()).subspan(b, n),
+             std::span(tree.target_y()).subspan(b, n), std::span(pot).subspan(b, n),
+             std::span(gx).subspan(b, n), std::span(gy).subspan(b, n));
+    // Results go straight to the caller's order.
+    for (std::size_t i = b; i < b + n; ++i) {
+      if (!out_pot.empty()) out_pot[index[i]] = pot[i];
+      if (!out_grad.empty()) out_grad[index[i]] = complex(gx[i], gy[i]);
     }
   }
 };
@@ -312,8 +166,9 @@ FmmEvaluator::FmmEvaluator(std::shared_ptr<engine::Scheduler> scheduler, fmm::Po
   P.pot.resize(P.tree.n_tgt());
   P.gx.resize(P.tree.n_tgt());
   P.gy.resize(P.tree.n_tgt());
-  P.build_groups(cpt);
-  P.build_graph();
+  P.groups = engine::make_fmm_groups(P.tree, cpt);
+  P.graph = std::make_unique<engine::TaskGraph>(P.scheduler);
+  engine::add_fmm_passes(*P.graph, P.tree, P.lists, P.groups, P);
   P.times.graph = seconds_since(t0);
 }
 
@@ -373,12 +228,26 @@ void FmmEvaluator::evaluate(fmm::StrengthsView s, std::span<double> potential,
   P.graph->run();
 }
 
-std::size_t FmmEvaluator::n_sources() const { return plan_->tree.n_src(); }
-std::size_t FmmEvaluator::n_targets() const { return plan_->tree.n_tgt(); }
-const fmm::Parameters& FmmEvaluator::parameters() const { return plan_->prm; }
-const fmm::Quadtree& FmmEvaluator::tree() const { return plan_->tree; }
-const fmm::InteractionLists& FmmEvaluator::lists() const { return plan_->lists; }
-FmmSetupTimes FmmEvaluator::setup_times() const { return plan_->times; }
-engine::TaskGraph& FmmEvaluator::graph() { return *plan_->graph; }
+std::size_t FmmEvaluator::n_sources() const {
+  return plan_->tree.n_src();
+}
+std::size_t FmmEvaluator::n_targets() const {
+  return plan_->tree.n_tgt();
+}
+const fmm::Parameters& FmmEvaluator::parameters() const {
+  return plan_->prm;
+}
+const fmm::Quadtree& FmmEvaluator::tree() const {
+  return plan_->tree;
+}
+const fmm::InteractionLists& FmmEvaluator::lists() const {
+  return plan_->lists;
+}
+FmmSetupTimes FmmEvaluator::setup_times() const {
+  return plan_->times;
+}
+engine::TaskGraph& FmmEvaluator::graph() {
+  return *plan_->graph;
+}
 
 }  // namespace mrf

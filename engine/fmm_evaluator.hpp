@@ -17,26 +17,25 @@
 //   fmm.evaluate({.charge = q}, u, g);
 #include <complex>
 #include <memory>
-#include <span>
-#include <string>
-#include <vector>
-
 #include <mrfluid/engine/scheduler.hpp>
 #include <mrfluid/engine/task_graph.hpp>
 #include <mrfluid/fmm/interaction_lists.hpp>
 #include <mrfluid/fmm/parameters.hpp>
 #include <mrfluid/fmm/tree.hpp>
 #include <mrfluid/fmm/types.hpp>
+#include <span>
+#include <string>
+#include <vector>
 
 namespace mrf {
 
 struct FmmOptions {
-  double eps = 1e-6;        ///< target accuracy, relative to the largest value
-  int threads = 0;          ///< 0: all cores (ignored when a scheduler is given)
-  int order = 0;            ///< expansion terms; 0: chosen from eps
-  int leaf_size = 0;        ///< 0: chosen from eps
-  double theta = 0;         ///< acceptance parameter; 0: chosen from eps
-  int cells_per_task = 0;   ///< task granularity; 0: the measured default
+  double eps = 1e-6;       ///< target accuracy, relative to the largest value
+  int threads = 0;         ///< 0: all cores (ignored when a scheduler is given)
+  int order = 0;           ///< expansion terms; 0: chosen from eps
+  int leaf_size = 0;       ///< 0: chosen from eps
+  double theta = 0;        ///< acceptance parameter; 0: chosen from eps
+  int cells_per_task = 0;  ///< task granularity; 0: the measured default
 };
 
 /// Seconds spent building the plan, by stage.

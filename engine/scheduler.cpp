@@ -1,6 +1,6 @@
-#include <mrfluid/engine/detail/scheduler_impl.hpp>
-
 #include <oneapi/tbb/info.h>
+
+#include <mrfluid/engine/detail/scheduler_impl.hpp>
 
 namespace mrf::engine {
 
@@ -9,8 +9,12 @@ Scheduler::Scheduler(int threads)
 
 Scheduler::~Scheduler() = default;
 
-int Scheduler::threads() const { return impl_->arena.max_concurrency(); }
+int Scheduler::threads() const {
+  return impl_->arena.max_concurrency();
+}
 
-void Scheduler::execute(const std::function<void()>& fn) { impl_->arena.execute(fn); }
+void Scheduler::execute(const std::function<void()>& fn) {
+  impl_->arena.execute(fn);
+}
 
 }  // namespace mrf::engine

@@ -1,5 +1,3 @@
-#include <mrfluid/engine/task_graph.hpp>
-
 #include <oneapi/tbb/flow_graph.h>
 #include <oneapi/tbb/task_arena.h>
 
@@ -7,12 +5,12 @@
 #include <chrono>
 #include <cstdio>
 #include <map>
+#include <mrfluid/engine/detail/scheduler_impl.hpp>
+#include <mrfluid/engine/task_graph.hpp>
 #include <mutex>
 #include <sstream>
 #include <stdexcept>
 #include <unordered_map>
-
-#include <mrfluid/engine/detail/scheduler_impl.hpp>
 
 namespace mrf::engine {
 namespace {
@@ -116,7 +114,8 @@ TaskGraph::~TaskGraph() {
 }
 
 Block TaskGraph::block(const std::string& kind, std::uint64_t index) {
-  auto [it, inserted] = impl_->kinds.try_emplace(kind, static_cast<std::uint32_t>(impl_->kinds.size()));
+  auto [it, inserted] =
+      impl_->kinds.try_emplace(kind, static_cast<std::uint32_t>(impl_->kinds.size()));
   return Block{it->second, index};
 }
 
@@ -166,10 +165,18 @@ void TaskGraph::run() {
   });
 }
 
-std::size_t TaskGraph::size() const { return impl_->tasks.size(); }
-std::size_t TaskGraph::edges() const { return impl_->n_edges; }
-const std::vector<int>& TaskGraph::predecessors(int task) const { return impl_->tasks.at(task).preds; }
-const std::string& TaskGraph::name(int task) const { return impl_->tasks.at(task).name; }
+std::size_t TaskGraph::size() const {
+  return impl_->tasks.size();
+}
+std::size_t TaskGraph::edges() const {
+  return impl_->n_edges;
+}
+const std::vector<int>& TaskGraph::predecessors(int task) const {
+  return impl_->tasks.at(task).preds;
+}
+const std::string& TaskGraph::name(int task) const {
+  return impl_->tasks.at(task).name;
+}
 
 std::string TaskGraph::dot() const {
   static const char* palette[] = {"#8dd3c7", "#ffffb3", "#bebada", "#fb8072", "#80b1d3",
@@ -189,7 +196,9 @@ std::string TaskGraph::dot() const {
   return os.str();
 }
 
-void TaskGraph::set_tracing(bool on) { impl_->tracing = on; }
+void TaskGraph::set_tracing(bool on) {
+  impl_->tracing = on;
+}
 
 void TaskGraph::clear_trace() {
   for (auto& e : impl_->events) e.clear();
@@ -227,6 +236,8 @@ std::vector<PassTime> TaskGraph::pass_times() const {
   return out;
 }
 
-std::shared_ptr<Scheduler> TaskGraph::scheduler() const { return impl_->scheduler; }
+std::shared_ptr<Scheduler> TaskGraph::scheduler() const {
+  return impl_->scheduler;
+}
 
 }  // namespace mrf::engine

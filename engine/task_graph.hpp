@@ -17,10 +17,9 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <mrfluid/engine/scheduler.hpp>
 #include <string>
 #include <vector>
-
-#include <mrfluid/engine/scheduler.hpp>
 
 namespace mrf::engine {
 

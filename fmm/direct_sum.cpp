@@ -1,6 +1,6 @@
-#include <mrfluid/fmm/p2p.hpp>
-
 #include <oneapi/tbb/parallel_for.h>
+
+#include <mrfluid/fmm/p2p.hpp>
 
 namespace mrf::fmm {
 

@@ -1,7 +1,6 @@
-#include <mrfluid/fmm/expansions.hpp>
-
 #include <cassert>
 #include <cmath>
+#include <mrfluid/fmm/expansions.hpp>
 
 namespace mrf::fmm {
 

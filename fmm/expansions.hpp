@@ -9,11 +9,10 @@
 // The potential is Re F and the gradient conj(F') (SPEC §2.3).
 //
 // All kernels are plain functions on spans of coefficients; they add into their output.
-#include <span>
-#include <vector>
-
 #include <mrfluid/fmm/p2p.hpp>
 #include <mrfluid/fmm/types.hpp>
+#include <span>
+#include <vector>
 
 namespace mrf::fmm {
 

@@ -1,8 +1,7 @@
-#include <mrfluid/fmm/interaction_lists.hpp>
-
 #include <oneapi/tbb/parallel_for.h>
 
 #include <cmath>
+#include <mrfluid/fmm/interaction_lists.hpp>
 #include <stdexcept>
 
 namespace mrf::fmm {
@@ -46,7 +45,7 @@ InteractionLists build_interaction_lists(const Quadtree& tree, double theta) {
               const Cell& S = tree.cells[s];
               if (S.n_src() == 0) continue;
               const double d = std::hypot(S.cx - T.cx, S.cy - T.cy);
-              if (S.src_radius + T.tgt_radius <= theta * d) {
+              if (accepts(S.src_radius, T.tgt_radius, d, theta)) {
                 m2l[t].push_back(s);
               } else if (T.is_leaf() && S.is_leaf()) {
                 p2p[t].push_back(s);

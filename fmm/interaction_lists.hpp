@@ -2,15 +2,19 @@
 // Interaction lists of the FMM, from a dual traversal of the quadtree.
 //
 // For every target cell T: the source cells S whose multipole expansion is translated
-// to T's local expansion (M2L), accepted when (r_S + r_T) <= theta |c_S - c_T|, with r
-// the cells' point radii; and, for a leaf T, the source leaves too close for that (P2P).
+// to T's local expansion (M2L), and, for a leaf T, the source leaves too close for that
+// (P2P). With r the cells' point radii and d the distance of their centres, M2L is
+// accepted when both series converge at least as fast as theta^p:
+//   r_S <= theta (d - r_T)   and   r_T <= theta (d - r_S)
+// (the multipole series at the target cell and the local series of the source cell).
+// A rule on r_S + r_T alone would let a large cell meet a point-sized one at ratio
+// close to its parameter, and such pairs dominate the error in clustered inputs.
 // Lists are "gather" lists (each target pulls from its sources), so no two tasks write
 // the same cell. Every source-target pair of points is covered exactly once: through one
 // M2L on the path from the leaves up, or through one P2P.
 #include <cstdint>
-#include <vector>
-
 #include <mrfluid/fmm/tree.hpp>
+#include <vector>
 
 namespace mrf::fmm {
 
@@ -29,8 +33,13 @@ struct InteractionLists {
   double theta = 0;
 };
 
-/// Builds the lists for a multipole acceptance parameter 0 < theta < 1 (smaller is more
-/// accurate and more work). Deterministic and independent of the thread count.
+/// The acceptance rule above.
+inline bool accepts(double r_src, double r_tgt, double d, double theta) {
+  return r_src <= theta * (d - r_tgt) && r_tgt <= theta * (d - r_src);
+}
+
+/// Builds the lists for a convergence ratio 0 < theta < 1 (smaller is more accurate per
+/// term and more work). Deterministic and independent of the thread count.
 InteractionLists build_interaction_lists(const Quadtree& tree, double theta);
 
 }  // namespace mrf::fmm

@@ -1,17 +1,22 @@
 // Compiled with -ffast-math (see cmake/mrfluid_settings.cmake): the source loop is a
 // reduction that must be reassociated to vectorise, and log() then maps to libmvec.
-#include <mrfluid/fmm/p2p.hpp>
-
 #include <cmath>
+#include <mrfluid/fmm/p2p.hpp>
 
 namespace mrf::fmm {
 namespace {
 
 // One target against a block of sources; the formulas of p2p.hpp with 1/(z - w) =
 // (dx - i dy) / r^2 and log|z - w| = log(r^2) / 2. Coincident points are masked.
+// Cloned per instruction set and picked at load time (GCC ifunc), so a portable
+// build still runs the AVX2 / AVX-512 code (and libmvec's vector log) where it can.
+#define MRF_KERNEL_CLONES \
+  __attribute__((target_clones("default", "arch=x86-64-v3", "arch=x86-64-v4")))
+
 template <bool Charges, bool Dipoles>
-void p2p_kernel(const SourceBlock& src, std::span<const double> tx, std::span<const double> ty,
-                std::span<double> pot, std::span<double> gx, std::span<double> gy) {
+MRF_KERNEL_CLONES void p2p_kernel(const SourceBlock& src, std::span<const double> tx,
+                                  std::span<const double> ty, std::span<double> pot,
+                                  std::span<double> gx, std::span<double> gy) {
   const std::size_t ns = src.x.size();
   const double* __restrict sx = src.x.data();
   const double* __restrict sy = src.y.data();

@@ -8,9 +8,8 @@
 // A source at exactly the target's position (distance 0: the target itself, or a
 // coincident point) contributes nothing. This is the rule everywhere in mrfluid.
 #include <cstdint>
-#include <span>
-
 #include <mrfluid/fmm/types.hpp>
+#include <span>
 
 namespace mrf::fmm {
 

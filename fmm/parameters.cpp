@@ -1,20 +1,18 @@
-#include <mrfluid/fmm/parameters.hpp>
-
 #include <algorithm>
 #include <cmath>
+#include <mrfluid/fmm/parameters.hpp>
 
 namespace mrf::fmm {
 
-// The truncation error of one M2L between cells of radius r at distance d decays like
-// (r / (d - r))^p; with r_S = r_T and the acceptance rule r_S + r_T = theta d that ratio
-// is theta / (2 - theta). Observed errors sit below that bound (random phases), so the
-// order below is the bound's with a safety margin measured in tests/fmm.
+// Every accepted M2L converges at least like theta^p (interaction_lists.hpp), so p terms
+// give a relative error of about theta^p; one term of margin covers the constants
+// (measured in tests/engine/test_fmm_accuracy.cpp on all distributions).
 Parameters parameters_for(double eps) {
   eps = std::clamp(eps, 1e-15, 1e-1);
   Parameters prm;
-  prm.theta = 0.6;
-  const double ratio = prm.theta / (2.0 - prm.theta);
-  prm.order = std::clamp(static_cast<int>(std::ceil(std::log(eps) / std::log(ratio))) + 1, 4, 64);
+  prm.theta = 0.45;
+  prm.order =
+      std::clamp(static_cast<int>(std::ceil(std::log(eps) / std::log(prm.theta))) + 1, 4, 64);
   prm.leaf_size = 40;
   return prm;
 }

@@ -6,9 +6,9 @@
 namespace mrf::fmm {
 
 struct Parameters {
-  int order = 0;       ///< number of expansion terms p
-  int leaf_size = 0;   ///< a cell with more sources or targets than this is split
-  double theta = 0;    ///< M2L when (r_S + r_T) <= theta |c_S - c_T|
+  int order = 0;      ///< number of expansion terms p
+  int leaf_size = 0;  ///< a cell with more sources or targets than this is split
+  double theta = 0;   ///< convergence ratio of an accepted M2L (interaction_lists.hpp)
 };
 
 /// Parameters for a target relative accuracy eps (clamped to [1e-15, 1e-1]).

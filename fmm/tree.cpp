@@ -1,5 +1,3 @@
-#include <mrfluid/fmm/tree.hpp>
-
 #include <oneapi/tbb/parallel_for.h>
 #include <oneapi/tbb/parallel_reduce.h>
 #include <oneapi/tbb/parallel_sort.h>
@@ -8,6 +6,7 @@
 #include <array>
 #include <cmath>
 #include <limits>
+#include <mrfluid/fmm/tree.hpp>
 #include <stdexcept>
 #include <string>
 #include <utility>
@@ -62,8 +61,8 @@ void check_finite(PointsView p, const char* what) {
       [](std::size_t a, std::size_t b) { return std::min(a, b); });
   if (bad < p.size())
     throw std::invalid_argument(std::string("fmm: ") + what + " point " + std::to_string(bad) +
-                                " has a non-finite coordinate (" + std::to_string(p.x[bad]) +
-                                ", " + std::to_string(p.y[bad]) + ")");
+                                " has a non-finite coordinate (" + std::to_string(p.x[bad]) + ", " +
+                                std::to_string(p.y[bad]) + ")");
 }
 
 Box bounding_box(PointsView p) {
@@ -124,8 +123,8 @@ std::vector<std::uint64_t> sort_points(PointsView p, const Frame& f, std::vector
 // First position in [begin, end) of `keys` whose key is >= k.
 std::int32_t lower(const std::vector<std::uint64_t>& keys, std::int32_t begin, std::int32_t end,
                    std::uint64_t k) {
-  return static_cast<std::int32_t>(
-      std::lower_bound(keys.begin() + begin, keys.begin() + end, k) - keys.begin());
+  return static_cast<std::int32_t>(std::lower_bound(keys.begin() + begin, keys.begin() + end, k) -
+                                   keys.begin());
 }
 
 }  // namespace

@@ -11,17 +11,16 @@
 //   mrf::fmm::Quadtree tree = mrf::fmm::build_quadtree(sources, targets, 40);
 //   // tree.cells[c].src_begin .. src_end index tree.src_x / tree.src_y
 #include <cstdint>
-#include <vector>
-
 #include <mrfluid/fmm/types.hpp>
+#include <vector>
 
 namespace mrf::fmm {
 
 struct Cell {
-  double cx = 0, cy = 0;      ///< geometric centre (expansion centre)
-  double half = 0;            ///< half the side of the square cell
-  double src_radius = 0;      ///< bound on |w - centre| over the cell's sources
-  double tgt_radius = 0;      ///< bound on |z - centre| over the cell's targets
+  double cx = 0, cy = 0;  ///< geometric centre (expansion centre)
+  double half = 0;        ///< half the side of the square cell
+  double src_radius = 0;  ///< bound on |w - centre| over the cell's sources
+  double tgt_radius = 0;  ///< bound on |z - centre| over the cell's targets
   std::int32_t level = 0;
   std::int32_t parent = -1;
   std::int32_t child_begin = 0, child_end = 0;  ///< children (contiguous), empty for a leaf
@@ -33,13 +32,13 @@ struct Cell {
 };
 
 struct Quadtree {
-  std::vector<Cell> cells;                 ///< level by level, Morton order in a level
-  std::vector<std::int32_t> level_begin;   ///< cells of level l: [level_begin[l], level_begin[l+1])
-  std::vector<double> src_x, src_y;        ///< sources in tree order
-  std::vector<double> tgt_x, tgt_y;        ///< targets in tree order (empty when self)
-  std::vector<std::int32_t> src_index;     ///< tree order -> caller's source index
-  std::vector<std::int32_t> tgt_index;     ///< tree order -> caller's target index
-  bool self = true;                        ///< targets are the sources themselves
+  std::vector<Cell> cells;                ///< level by level, Morton order in a level
+  std::vector<std::int32_t> level_begin;  ///< cells of level l: [level_begin[l], level_begin[l+1])
+  std::vector<double> src_x, src_y;       ///< sources in tree order
+  std::vector<double> tgt_x, tgt_y;       ///< targets in tree order (empty when self)
+  std::vector<std::int32_t> src_index;    ///< tree order -> caller's source index
+  std::vector<std::int32_t> tgt_index;    ///< tree order -> caller's target index
+  bool self = true;                       ///< targets are the sources themselves
   int leaf_size = 0;
 
   int levels() const { return static_cast<int>(level_begin.size()) - 1; }

@@ -20,8 +20,8 @@ struct PointsView {
 /// (no charges / no dipoles); otherwise it has one entry per source.
 ///   u(z) = Re sum_j [ charge_j log(z - w_j) + dipole_j / (z - w_j) ]
 struct StrengthsView {
-  std::span<const double> charge;
-  std::span<const complex> dipole;
+  std::span<const double> charge = {};
+  std::span<const complex> dipole = {};
 };
 
 }  // namespace mrf::fmm

@@ -3,23 +3,24 @@
 //
 //   build/bin/fmm_bench --n 1000000 --eps 1e-6 --threads 2 --dist uniform --repeat 3 --json
 #include <CLI/CLI.hpp>
-#include <nlohmann/json.hpp>
-
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <fstream>
 #include <iostream>
-#include <random>
-
 #include <mrfluid/engine/fmm_evaluator.hpp>
 #include <mrfluid/fmm/p2p.hpp>
+#include <nlohmann/json.hpp>
+#include <random>
+
 #include "point_sets.hpp"
 
 namespace {
 
 using Clock = std::chrono::steady_clock;
-double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+double since(Clock::time_point t) {
+  return std::chrono::duration<double>(Clock::now() - t).count();
+}
 
 double median(std::vector<double> v) {
   std::sort(v.begin(), v.end());
@@ -42,7 +43,8 @@ int main(int argc, char** argv) {
   app.add_option("--threads", threads, "worker threads (0: all cores)");
   app.add_option("--dist", dist, "uniform|circles|clusters|line|elongated");
   app.add_option("--kind", kind, "charge|dipole|both");
-  app.add_option("--repeat", repeat, "repetitions (medians are reported)")->check(CLI::PositiveNumber);
+  app.add_option("--repeat", repeat, "repetitions (medians are reported)")
+      ->check(CLI::PositiveNumber);
   app.add_option("--order", order, "override the expansion order");
   app.add_option("--leaf", leaf, "override the leaf size");
   app.add_option("--theta", theta, "override the acceptance parameter");
@@ -134,7 +136,8 @@ int main(int argc, char** argv) {
     dx.push_back(v.real());
     dy.push_back(v.imag());
   }
-  const std::size_t md = std::max<std::size_t>(1, std::min<std::size_t>(n, 2000000 / std::max<std::size_t>(n, 1) + 1));
+  const std::size_t md =
+      std::max<std::size_t>(1, std::min<std::size_t>(n, 2000000 / std::max<std::size_t>(n, 1) + 1));
   std::vector<double> p0(md), gx0(md), gy0(md);
   auto t0 = Clock::now();
   mrf::fmm::p2p({pts.x, pts.y, q, dx, dy}, std::span(tx).first(std::min(md, m)),

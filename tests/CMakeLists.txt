@@ -1,1 +1,20 @@
+find_package(doctest REQUIRED)
+find_package(nlohmann_json REQUIRED)
 
+add_library(mrfluid_doctest_main STATIC doctest_main.cpp)
+target_link_libraries(mrfluid_doctest_main PUBLIC doctest::doctest)
+
+# One executable per component, each a ctest test.
+function(mrfluid_test name)
+  add_executable(${name} ${ARGN})
+  target_link_libraries(${name} PRIVATE mrfluid::mrfluid mrfluid_testing mrfluid_doctest_main
+                        nlohmann_json::nlohmann_json mrfluid_settings)
+  add_test(NAME ${name} COMMAND ${name})
+endfunction()
+
+mrfluid_test(test_fmm_tree fmm/test_tree.cpp)
+mrfluid_test(test_fmm_kernels fmm/test_kernels.cpp)
+mrfluid_test(test_task_graph engine/test_task_graph.cpp)
+mrfluid_test(test_fmm_schedule engine/test_fmm_schedule.cpp)
+mrfluid_test(test_fmm_accuracy engine/test_fmm_accuracy.cpp)
+mrfluid_test(test_fmm_edge_cases engine/test_fmm_edge_cases.cpp)

@@ -1,0 +1,29 @@
+#!/usr/bin/env bash
+# Quick start, command 2: install dependencies, build and run the test suite twice:
+# a Release build in build/ and an AddressSanitizer + UBSan build in build-asan/.
+# Exits non-zero on the first failure.
+set -euo pipefail
+
+cd "$(dirname "${BASH_SOURCE[0]}")/.."
+
+banner() { printf '\n=== test.sh: %s ===\n' "$*"; }
+
+banner "setup"
+bash scripts/setup.sh
+
+banner "Release build (build/)"
+bash scripts/build.sh build
+
+banner "Release tests (build/)"
+ctest --test-dir build --output-on-failure --no-tests=error -j2
+
+banner "ASan + UBSan build (build-asan/)"
+bash scripts/build.sh build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DMRFLUID_SANITIZE=ON \
+  -DMRFLUID_BUILD_PERF=OFF
+
+banner "ASan + UBSan tests (build-asan/)"
+ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 \
+UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+  ctest --test-dir build-asan --output-on-failure --no-tests=error -j2
+
+banner "all phases passed"

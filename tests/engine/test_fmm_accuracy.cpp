@@ -1,0 +1,134 @@
+// The FMM against the direct sum: every distribution, eps 1e-3 .. 1e-13, charges,
+// dipoles and both. Errors are max |fmm - direct| over all targets divided by the
+// largest |direct| value (potential and gradient separately), and must be below eps.
+#include <doctest/doctest.h>
+
+#include <mrfluid/engine/fmm_evaluator.hpp>
+#include <mrfluid/fmm/p2p.hpp>
+#include <random>
+
+#include "point_sets.hpp"
+
+using namespace mrf;
+using fmm::complex;
+
+namespace {
+
+struct Errors {
+  double potential = 0, gradient = 0;
+};
+
+Errors compare(std::span<const double> u, std::span<const complex> g, std::span<const double> ur,
+               std::span<const complex> gr) {
+  double eu = 0, eg = 0, mu = 0, mg = 0;
+  for (std::size_t i = 0; i < u.size(); ++i) {
+    eu = std::max(eu, std::abs(u[i] - ur[i]));
+    eg = std::max(eg, std::abs(g[i] - gr[i]));
+    mu = std::max(mu, std::abs(ur[i]));
+    mg = std::max(mg, std::abs(gr[i]));
+  }
+  return {eu / mu, eg / mg};
+}
+
+struct Strengths {
+  std::vector<double> q;
+  std::vector<complex> d;
+};
+
+Strengths random_strengths(std::size_t n, int mode, std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> U(-1, 1);
+  Strengths s;
+  if (mode != 1) {
+    s.q.resize(n);
+    for (auto& v : s.q) v = U(rng);
+  }
+  if (mode != 0) {
+    s.d.resize(n);
+    for (auto& v : s.d) v = {U(rng), U(rng)};
+  }
+  return s;
+}
+
+const char* mode_name(int m) {
+  return m == 0 ? "charges" : m == 1 ? "dipoles" : "both";
+}
+
+}  // namespace
+
+TEST_CASE("fmm accuracy: below eps against the direct sum") {
+  const std::size_t n = 3000;
+  for (const char* dist : {"uniform", "circles", "clusters", "line", "elongated"}) {
+    const auto p = testing::make_points(dist, n, 21);
+    for (int mode = 0; mode < 3; ++mode) {
+      const Strengths s = random_strengths(p.size(), mode, 5 + mode);
+      std::vector<double> ur(p.size());
+      std::vector<complex> gr(p.size());
+      fmm::direct_sum({p.x, p.y}, {s.q, s.d}, {p.x, p.y}, ur, gr);
+      for (double eps : {1e-3, 1e-6, 1e-10, 1e-13}) {
+        FmmEvaluator f({p.x, p.y}, {.eps = eps, .threads = 2});
+        std::vector<double> u(p.size());
+        std::vector<complex> g(p.size());
+        f.evaluate({s.q, s.d}, u, g);
+        const Errors e = compare(u, g, ur, gr);
+        const std::string dist_name = dist;
+        CAPTURE(dist_name);
+        const std::string mode_str = mode_name(mode);
+        CAPTURE(mode_str);
+        CAPTURE(eps);
+        CAPTURE(f.parameters().order);
+        CHECK(e.potential < eps);
+        CHECK(e.gradient < eps);
+      }
+    }
+  }
+}
+
+TEST_CASE("fmm accuracy: separate targets, inside and outside the sources' box") {
+  const auto s = testing::make_points("circles", 2500, 2);
+  auto t = testing::make_points("uniform", 1000, 3);
+  for (auto& x : t.x) x = 40 * x - 10;
+  for (auto& y : t.y) y = 40 * y - 10;
+  const Strengths st = random_strengths(s.size(), 2, 8);
+  std::vector<double> ur(t.size()), u(t.size());
+  std::vector<complex> gr(t.size()), g(t.size());
+  fmm::direct_sum({s.x, s.y}, {st.q, st.d}, {t.x, t.y}, ur, gr);
+  for (double eps : {1e-4, 1e-8, 1e-12}) {
+    FmmEvaluator f({s.x, s.y}, {t.x, t.y}, {.eps = eps, .threads = 2});
+    f.evaluate({st.q, st.d}, u, g);
+    const Errors e = compare(u, g, ur, gr);
+    CAPTURE(eps);
+    CHECK(e.potential < eps);
+    CHECK(e.gradient < eps);
+  }
+}
+
+TEST_CASE("fmm: one plan, many strengths (the GMRES pattern)") {
+  const auto p = testing::make_points("clusters", 2000, 4);
+  FmmEvaluator f({p.x, p.y}, {.eps = 1e-8, .threads = 2});
+  std::vector<double> u(p.size()), ur(p.size());
+  std::vector<complex> g(p.size()), gr(p.size());
+  for (int k = 0; k < 4; ++k) {
+    const Strengths s = random_strengths(p.size(), k % 3, 100 + k);
+    f.evaluate({s.q, s.d}, u, g);
+    fmm::direct_sum({p.x, p.y}, {s.q, s.d}, {p.x, p.y}, ur, gr);
+    const Errors e = compare(u, g, ur, gr);
+    CHECK(e.potential < 1e-8);
+    CHECK(e.gradient < 1e-8);
+  }
+}
+
+TEST_CASE("fmm: 1 and 2 threads agree bitwise") {
+  const auto p = testing::make_points("circles", 20000, 7);
+  const Strengths s = random_strengths(p.size(), 2, 9);
+  std::vector<double> u1(p.size()), u2(p.size());
+  std::vector<complex> g1(p.size()), g2(p.size());
+  FmmEvaluator f1({p.x, p.y}, {.eps = 1e-6, .threads = 1, .cells_per_task = 4});
+  FmmEvaluator f2({p.x, p.y}, {.eps = 1e-6, .threads = 2, .cells_per_task = 4});
+  f1.evaluate({s.q, s.d}, u1, g1);
+  for (int run = 0; run < 3; ++run) {
+    f2.evaluate({s.q, s.d}, u2, g2);
+    CHECK(u1 == u2);
+    CHECK(g1 == g2);
+  }
+}

@@ -1,0 +1,129 @@
+// The fast kernels against their slow twins: the vectorised P2P against the complex
+// reference sum, and the expansion chain P2M -> M2M -> M2L -> L2L -> L2P against the
+// direct sum, with the geometric convergence in the order measured.
+#include <doctest/doctest.h>
+
+#include <cmath>
+#include <mrfluid/fmm/expansions.hpp>
+#include <mrfluid/fmm/p2p.hpp>
+#include <random>
+
+using namespace mrf::fmm;
+
+namespace {
+
+struct Cloud {
+  std::vector<double> x, y, q, dx, dy;
+  std::vector<complex> d;
+};
+
+Cloud disk(std::size_t n, double cx, double cy, double r, std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> U(-1, 1);
+  Cloud c;
+  while (c.x.size() < n) {
+    const double a = U(rng), b = U(rng);
+    if (a * a + b * b > 1) continue;
+    c.x.push_back(cx + r * a);
+    c.y.push_back(cy + r * b);
+    c.q.push_back(U(rng));
+    c.d.emplace_back(U(rng), U(rng));
+    c.dx.push_back(c.d.back().real());
+    c.dy.push_back(c.d.back().imag());
+  }
+  return c;
+}
+
+double max_abs(const std::vector<double>& v) {
+  double m = 0;
+  for (double x : v) m = std::max(m, std::abs(x));
+  return m;
+}
+
+}  // namespace
+
+TEST_CASE("p2p matches the reference sum, coincident points excluded") {
+  Cloud s = disk(300, 0, 0, 1, 1), t = disk(200, 0.2, -0.1, 1.5, 2);
+  t.x[5] = s.x[7];  // a target on top of a source
+  t.y[5] = s.y[7];
+  for (int mode = 0; mode < 3; ++mode) {
+    CAPTURE(mode);
+    const bool c = mode != 1, d = mode != 0;
+    SourceBlock blk{s.x, s.y, {}, {}, {}};
+    if (c) blk.charge = s.q;
+    if (d) {
+      blk.dipole_x = s.dx;
+      blk.dipole_y = s.dy;
+    }
+    std::vector<double> u(200, 0), gx(200, 0), gy(200, 0), ur(200);
+    std::vector<complex> gr(200);
+    p2p(blk, t.x, t.y, u, gx, gy);
+    direct_sum({s.x, s.y},
+               {c ? std::span<const double>(s.q) : std::span<const double>(),
+                d ? std::span<const complex>(s.d) : std::span<const complex>()},
+               {t.x, t.y}, ur, gr);
+    double gmax = 0;
+    for (auto g : gr) gmax = std::max(gmax, std::abs(g));
+    for (std::size_t i = 0; i < 200; ++i) {
+      CHECK(std::isfinite(u[i]));
+      CHECK(std::abs(u[i] - ur[i]) <= 1e-12 * max_abs(ur));
+      CHECK(std::abs(complex(gx[i], gy[i]) - gr[i]) <= 1e-12 * gmax);
+    }
+  }
+}
+
+TEST_CASE("p2p: the gradient is the derivative of the potential") {
+  Cloud s = disk(50, 0, 0, 1, 9);
+  const double x0 = 2.3, y0 = 0.7, h = 1e-5;
+  auto u_at = [&](double x, double y) {
+    double u = 0, gx = 0, gy = 0;
+    p2p({s.x, s.y, s.q, s.dx, s.dy}, std::span(&x, 1), std::span(&y, 1), std::span(&u, 1),
+        std::span(&gx, 1), std::span(&gy, 1));
+    return std::array<double, 3>{u, gx, gy};
+  };
+  const auto c = u_at(x0, y0);
+  const double dudx = (u_at(x0 + h, y0)[0] - u_at(x0 - h, y0)[0]) / (2 * h);
+  const double dudy = (u_at(x0, y0 + h)[0] - u_at(x0, y0 - h)[0]) / (2 * h);
+  CHECK(c[1] == doctest::Approx(dudx).epsilon(1e-7));
+  CHECK(c[2] == doctest::Approx(dudy).epsilon(1e-7));
+}
+
+TEST_CASE("expansions: P2M-M2M-M2L-L2L-L2P converges geometrically in the order") {
+  // Sources in a child cell of a source parent, targets in a child of a target parent.
+  const double h = 0.5;  // parent half-size; child half-size h/2
+  const complex cps(0, 0), ccs(h / 2, -h / 2), cpt(4, 1), cct(4 - h / 2, 1 + h / 2);
+  Cloud s = disk(200, ccs.real(), ccs.imag(), h / 2, 3);
+  Cloud t = disk(100, cct.real(), cct.imag(), h / 2, 4);
+  std::vector<double> ur(100);
+  std::vector<complex> gr(100);
+  direct_sum({s.x, s.y}, {s.q, s.d}, {t.x, t.y}, ur, gr);
+  double prev = 1e300, gprev = 1e300;
+  for (int p : {6, 12, 18, 24, 30}) {
+    CAPTURE(p);
+    ExpansionTables T(p);
+    std::vector<complex> a(p), A(p), B(p), b(p);
+    p2m(T, {s.x, s.y, s.q, s.dx, s.dy}, ccs.real(), ccs.imag(), h / 2, a);
+    m2m(T, a, ccs, h / 2, cps, h, A);
+    m2l(T, A, cps, h, cpt, h, B);
+    l2l(T, B, cpt, h, cct, h / 2, b);
+    std::vector<double> u(100, 0), gx(100, 0), gy(100, 0);
+    l2p(T, b, cct.real(), cct.imag(), h / 2, t.x, t.y, u, gx, gy);
+    double err = 0, gerr = 0, gmax = 0;
+    for (std::size_t i = 0; i < 100; ++i) {
+      err = std::max(err, std::abs(u[i] - ur[i]));
+      gerr = std::max(gerr, std::abs(complex(gx[i], gy[i]) - gr[i]));
+      gmax = std::max(gmax, std::abs(gr[i]));
+    }
+    err /= max_abs(ur);
+    gerr /= gmax;
+    MESSAGE("p = " << p << ": potential error " << err << ", gradient error " << gerr);
+    // Convergence ratio r_S / (d - r_T) = 0.71 / 3.41 ~ 0.21: six more terms gain about
+    // 0.21^6 ~ 1e-4; ask for a factor 50 per step until round-off (1e-14).
+    // The gradient series converges at the same rate, one power behind.
+    CHECK(err <= std::max(prev * 2e-2, 1e-14));
+    CHECK(gerr <= std::max(gprev * 2e-2, 1e-14));
+    prev = err;
+    gprev = gerr;
+  }
+  CHECK(prev < 1e-14);
+}
