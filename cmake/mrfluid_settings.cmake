@@ -6,7 +6,12 @@ if(MRFLUID_NATIVE)
   target_compile_options(mrfluid_settings INTERFACE -march=native)
 endif()
 if(MRFLUID_SANITIZE)
-  target_compile_options(mrfluid_settings INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer
+  # -fno-sanitize=vptr: oneTBB 2021.8's flow graph (graph_task::destruct_and_deallocate in
+  # detail/_flow_graph_impl.h) static_casts a task to its derived type after running its
+  # destructor, which the vptr check reports inside TBB's own header on every task. All
+  # other UBSan checks stay on and fatal.
+  target_compile_options(mrfluid_settings INTERFACE -fsanitize=address,undefined -fno-sanitize=vptr
+                                                    -fno-omit-frame-pointer
                                                     -fno-sanitize-recover=undefined)
   target_link_options(mrfluid_settings INTERFACE -fsanitize=address,undefined)
 endif()

@@ -80,6 +80,7 @@ int main(int argc, char** argv) {
   std::vector<mrf::engine::PassTime> passes;
   mrf::fmm::Parameters prm;
   std::size_t cells = 0, tasks = 0, edges = 0;
+  double m2l_per_cell = 0, p2p_sources_per_target = 0;
   for (int r = 0; r < repeat; ++r) {
     auto t0 = Clock::now();
     mrf::FmmEvaluator fmm({pts.x, pts.y}, opt);
@@ -101,6 +102,18 @@ int main(int argc, char** argv) {
       passes = fmm.graph().pass_times();
       prm = fmm.parameters();
       cells = fmm.tree().cells.size();
+      // Work per pass: M2L translations per target cell, P2P sources per target point.
+      const auto& tr = fmm.tree();
+      const auto& li = fmm.lists();
+      double pairs = 0;
+      std::size_t with_targets = 0;
+      for (std::int32_t c = 0; c < static_cast<std::int32_t>(tr.cells.size()); ++c) {
+        with_targets += tr.cells[c].n_tgt() > 0;
+        for (auto s = li.p2p.begin(c); s != li.p2p.end(c); ++s)
+          pairs += static_cast<double>(tr.cells[c].n_tgt()) * tr.cells[*s].n_src();
+      }
+      m2l_per_cell = static_cast<double>(li.m2l.items.size()) / std::max<std::size_t>(1, with_targets);
+      p2p_sources_per_target = pairs / static_cast<double>(n);
       tasks = fmm.graph().size();
       edges = fmm.graph().edges();
       if (!trace_file.empty()) std::ofstream(trace_file) << fmm.graph().trace_json();
@@ -155,6 +168,8 @@ int main(int argc, char** argv) {
       {"leaf_size", prm.leaf_size},
       {"theta", prm.theta},
       {"cells", cells},
+      {"m2l_per_cell", m2l_per_cell},
+      {"p2p_sources_per_target", p2p_sources_per_target},
       {"tasks", tasks},
       {"edges", edges},
       {"setup_seconds", s_med},
