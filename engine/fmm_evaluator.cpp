@@ -86,31 +86,56 @@ struct FmmEvaluator::Plan {
     }
   }
   void m2l(std::int32_t c) {
+    thread_local std::vector<fmm::M2LSource> batch;
+    batch.clear();
+    for (const std::int32_t* s = lists.m2l.begin(c); s != lists.m2l.end(c); ++s) {
+      const fmm::Cell& src = tree.cells[*s];
+      batch.push_back({mp(*s).data(), centre(src), src.half});
+    }
     const fmm::Cell& cell = tree.cells[c];
     auto b = lc(c);
     std::fill(b.begin(), b.end(), complex(0));
-    for (const std::int32_t* s = lists.m2l.begin(c); s != lists.m2l.end(c); ++s) {
-      const fmm::Cell& src = tree.cells[*s];
-      fmm::m2l(*tables, mp(*s), centre(src), src.half, centre(cell), cell.half, b);
-    }
+    fmm::m2l_gather(*tables, batch, centre(cell), cell.half, b);
   }
   void l2l(std::int32_t c) {
     const fmm::Cell& cell = tree.cells[c];
     const fmm::Cell& par = tree.cells[cell.parent];
     fmm::l2l(*tables, lc(cell.parent), centre(par), par.half, centre(cell), cell.half, lc(c));
   }
+  // The near sources of a leaf are gathered into one contiguous block first: leaves
+  // hold tens of points and the near field hundreds, so the vectorised loop runs long.
+  struct NearBlock {
+    std::vector<double> x, y, q, dx, dy;
+  };
   void p2p(std::int32_t c) {
+    thread_local NearBlock blk;
+    blk.x.clear();
+    blk.y.clear();
+    blk.q.clear();
+    blk.dx.clear();
+    blk.dy.clear();
+    auto append = [](std::vector<double>& to, const std::vector<double>& from, const fmm::Cell& s) {
+      to.insert(to.end(), from.begin() + s.src_begin, from.begin() + s.src_end);
+    };
+    for (const std::int32_t* s = lists.p2p.begin(c); s != lists.p2p.end(c); ++s) {
+      const fmm::Cell& src = tree.cells[*s];
+      append(blk.x, tree.src_x, src);
+      append(blk.y, tree.src_y, src);
+      if (has_charge) append(blk.q, charge, src);
+      if (has_dipole) {
+        append(blk.dx, dipole_x, src);
+        append(blk.dy, dipole_y, src);
+      }
+    }
     const fmm::Cell& cell = tree.cells[c];
     const auto b = static_cast<std::size_t>(cell.tgt_begin);
     const auto n = static_cast<std::size_t>(cell.n_tgt());
-    const auto tx = std::span(tree.target_x()).subspan(b, n);
-    const auto ty = std::span(tree.target_y()).subspan(b, n);
     std::fill_n(pot.begin() + b, n, 0.0);
     std::fill_n(gx.begin() + b, n, 0.0);
     std::fill_n(gy.begin() + b, n, 0.0);
-    for (const std::int32_t* s = lists.p2p.begin(c); s != lists.p2p.end(c); ++s)
-      fmm::p2p(sources(tree.cells[*s]), tx, ty, std::span(pot).subspan(b, n),
-               std::span(gx).subspan(b, n), std::span(gy).subspan(b, n));
+    fmm::p2p({blk.x, blk.y, blk.q, blk.dx, blk.dy}, std::span(tree.target_x()).subspan(b, n),
+             std::span(tree.target_y()).subspan(b, n), std::span(pot).subspan(b, n),
+             std::span(gx).subspan(b, n), std::span(gy).subspan(b, n));
   }
   void l2p(std::int32_t c) {
     const fmm::Cell& cell = tree.cells[c];

@@ -1,5 +1,8 @@
+#include <algorithm>
 #include <cassert>
 #include <cmath>
+
+#include <mrfluid/fmm/detail/clones.hpp>
 #include <mrfluid/fmm/expansions.hpp>
 
 namespace mrf::fmm {
@@ -96,6 +99,95 @@ void m2l(const ExpansionTables& t, std::span<const complex> a, complex cs, doubl
     for (int k = 1; k < p; ++k) sum += row[k] * alpha[k];
     b[l] += dl * sum;
   }
+}
+
+// m2l() for a batch of sources, every loop running across the batch so that it
+// vectorises: with alpha_k of source j stored as A[k][j] (real) and A[k][n + j]
+// (imaginary), the sums sum_k C(l+k-1, k-1) alpha_k are the real product B = M A.
+// Only Re b_0 matters (the potential is Re F and F' does not involve b_0), so the
+// log term is a0 log|z0|.
+MRF_KERNEL_CLONES void m2l_gather(const ExpansionTables& t, std::span<const M2LSource> sources,
+                                  complex ct, double st, std::span<complex> b) {
+  constexpr int batch = 32;
+  const int p = t.p;
+  assert(p <= 128);
+  alignas(64) double MR[128][batch], MI[128][batch];  // multipoles, transposed
+  alignas(64) double A[128][2 * batch], B[128][2 * batch];
+  alignas(64) double rr[batch], ri[batch], dr[batch], di[batch], a0[batch];
+  alignas(64) double pr[batch], pi[batch];
+  double b0 = 0;
+  for (std::size_t first = 0; first < sources.size(); first += batch) {
+    const int n = static_cast<int>(std::min<std::size_t>(batch, sources.size() - first));
+    for (int j = 0; j < n; ++j) {
+      const M2LSource& src = sources[first + j];
+      const complex z0 = src.centre - ct;
+      const complex r = -src.scale / z0, down = st / z0;
+      rr[j] = r.real();
+      ri[j] = r.imag();
+      dr[j] = down.real();
+      di[j] = down.imag();
+      a0[j] = src.multipole[0].real();
+      b0 += 0.5 * a0[j] * std::log(std::norm(z0));
+      for (int k = 1; k < p; ++k) {
+        MR[k][j] = src.multipole[k].real();
+        MI[k][j] = src.multipole[k].imag();
+      }
+    }
+    // alpha_k = â_k r^k
+    for (int j = 0; j < n; ++j) {
+      pr[j] = 1.0;
+      pi[j] = 0.0;
+    }
+    for (int k = 1; k < p; ++k) {
+      double* __restrict ar = A[k];
+      double* __restrict ai = A[k] + n;
+      for (int j = 0; j < n; ++j) {
+        const double qr = pr[j] * rr[j] - pi[j] * ri[j];
+        const double qi = pr[j] * ri[j] + pi[j] * rr[j];
+        pr[j] = qr;
+        pi[j] = qi;
+        ar[j] = MR[k][j] * qr - MI[k][j] * qi;
+        ai[j] = MR[k][j] * qi + MI[k][j] * qr;
+      }
+    }
+    // B = M A
+    const int w = 2 * n;
+    for (int l = 0; l < p; ++l) {
+      double* __restrict row = B[l];
+      for (int i = 0; i < w; ++i) row[i] = 0.0;
+      const double* m = &t.m2l[l * p];
+      for (int k = 1; k < p; ++k) {
+        const double mk = m[k];
+        const double* __restrict a = A[k];
+        for (int i = 0; i < w; ++i) row[i] += mk * a[i];
+      }
+    }
+    // b_l += (s_T/z0)^l (B_l - a0/l), summed over the batch
+    double sr = 0, si = 0;
+    for (int j = 0; j < n; ++j) {
+      sr += B[0][j];
+      si += B[0][n + j];
+      pr[j] = 1.0;
+      pi[j] = 0.0;
+    }
+    b[0] += complex(sr, si);
+    for (int l = 1; l < p; ++l) {
+      const double inv_l = 1.0 / l;
+      sr = 0;
+      si = 0;
+      for (int j = 0; j < n; ++j) {
+        const double qr = pr[j] * dr[j] - pi[j] * di[j];
+        const double qi = pr[j] * di[j] + pi[j] * dr[j];
+        pr[j] = qr;
+        pi[j] = qi;
+        const double br = B[l][j] - a0[j] * inv_l, bi = B[l][n + j];
+        sr += qr * br - qi * bi;
+        si += qr * bi + qi * br;
+      }
+      b[l] += complex(sr, si);
+    }
+  }
+  b[0] += b0;
 }
 
 // Lemma 2.4 with z0 = c_child - c_parent: b'_l = sum_{k>=l} b_k C(k, l) z0^(k-l);

@@ -37,6 +37,19 @@ void m2m(const ExpansionTables& t, std::span<const complex> child, complex c_chi
 void m2l(const ExpansionTables& t, std::span<const complex> multipole, complex c_src, double s_src,
          complex c_tgt, double s_tgt, std::span<complex> local);
 
+/// One source of a gathered M2L: its multipole (order coefficients), centre and scale.
+struct M2LSource {
+  const complex* multipole;
+  complex centre;
+  double scale;
+};
+
+/// Sum of the M2L of many sources into one target local: the same arithmetic as m2l(),
+/// with the binomial matrix applied to all sources at once (a small matrix product
+/// that vectorises), which is how the FMM evaluator runs it.
+void m2l_gather(const ExpansionTables& t, std::span<const M2LSource> sources, complex c_tgt,
+                double s_tgt, std::span<complex> local);
+
 /// Parent local -> child local.
 void l2l(const ExpansionTables& t, std::span<const complex> parent, complex c_parent,
          double s_parent, complex c_child, double s_child, std::span<complex> child);

@@ -4,15 +4,15 @@
 
 namespace mrf::fmm {
 
-// Every accepted M2L converges at least like theta^p (interaction_lists.hpp), so p terms
-// give a relative error of about theta^p; one term of margin covers the constants
-// (measured in tests/engine/test_fmm_accuracy.cpp on all distributions).
+// Every accepted M2L converges at least like theta^p (interaction_lists.hpp). Measured
+// on five distributions (perf/RESULTS.md, "choice of order"), the largest relative error
+// of potential and gradient is about 0.03 theta^p: random phases cancel most of the
+// worst-case bound. The order asks for 0.1 theta^p <= eps, a margin of three or more.
 Parameters parameters_for(double eps) {
   eps = std::clamp(eps, 1e-15, 1e-1);
   Parameters prm;
   prm.theta = 0.45;
-  prm.order =
-      std::clamp(static_cast<int>(std::ceil(std::log(eps) / std::log(prm.theta))) + 1, 4, 64);
+  prm.order = std::clamp(static_cast<int>(std::ceil(std::log(eps / 0.1) / std::log(prm.theta))), 4, 64);
   prm.leaf_size = 40;
   return prm;
 }

@@ -37,7 +37,7 @@ int main(int argc, char** argv) {
   int threads = 1, repeat = 3, order = 0, leaf = 0, cells_per_task = 0;
   double theta = 0;
   std::string dist = "uniform", kind = "charge", trace_file, dot_file;
-  bool json = false;
+  bool json = false, no_check = false;
   app.add_option("--n", n, "number of points")->check(CLI::PositiveNumber);
   app.add_option("--eps", eps, "requested relative accuracy");
   app.add_option("--threads", threads, "worker threads (0: all cores)");
@@ -52,6 +52,7 @@ int main(int argc, char** argv) {
   app.add_option("--trace", trace_file, "write a Chrome trace of the last evaluation");
   app.add_option("--dot", dot_file, "write the task graph as DOT");
   app.add_flag("--json", json, "print one JSON object");
+  app.add_flag("--no-check", no_check, "skip the direct-sum error check (for profiling)");
   CLI11_PARSE(app, argc, argv);
 
   const auto pts = mrf::testing::make_points(dist, n, 12345);
@@ -122,7 +123,7 @@ int main(int argc, char** argv) {
   }
 
   // Error on 200 random targets against the reference direct sum.
-  const std::size_t m = std::min<std::size_t>(200, n);
+  const std::size_t m = no_check ? 1 : std::min<std::size_t>(200, n);
   std::vector<std::size_t> pick(n);
   for (std::size_t i = 0; i < n; ++i) pick[i] = i;
   std::shuffle(pick.begin(), pick.end(), rng);
