@@ -216,9 +216,12 @@ void FmmEvaluator::evaluate(fmm::StrengthsView s, std::span<double> potential,
   P.has_dipole = !s.dipole.empty();
   P.out_pot = potential;
   P.out_grad = gradient;
-  std::fill(potential.begin(), potential.end(), 0.0);
-  std::fill(gradient.begin(), gradient.end(), complex(0));
-  if (ns == 0 || nt == 0 || (!P.has_charge && !P.has_dipole)) return;
+  if (ns == 0 || nt == 0 || (!P.has_charge && !P.has_dipole)) {
+    std::fill(potential.begin(), potential.end(), 0.0);
+    std::fill(gradient.begin(), gradient.end(), complex(0));
+    return;
+  }
+  // Otherwise L2P writes every target's result.
 
   P.charge.resize(P.has_charge ? ns : 0);
   P.dipole_x.resize(P.has_dipole ? ns : 0);

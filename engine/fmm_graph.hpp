@@ -60,12 +60,16 @@ inline FmmGroups make_fmm_groups(const fmm::Quadtree& tree, int cells_per_task) 
 /// corrections, force integration, output) declares accesses to these to run after
 /// or alongside the evaluation.
 struct FmmBlocks {
-  explicit FmmBlocks(TaskGraph& g) : graph(g) {}
-  TaskGraph& graph;
-  Block multipole(std::int32_t group) const { return graph.block("multipole", group); }
-  Block local(std::int32_t group) const { return graph.block("local", group); }
-  Block near(std::int32_t group) const { return graph.block("near", group); }
-  Block output(std::int32_t group) const { return graph.block("output", group); }
+  explicit FmmBlocks(TaskGraph& g)
+      : multipole_kind(g.block("multipole", 0).kind),
+        local_kind(g.block("local", 0).kind),
+        near_kind(g.block("near", 0).kind),
+        output_kind(g.block("output", 0).kind) {}
+  std::uint32_t multipole_kind, local_kind, near_kind, output_kind;
+  Block multipole(std::int32_t group) const { return {multipole_kind, std::uint64_t(group)}; }
+  Block local(std::int32_t group) const { return {local_kind, std::uint64_t(group)}; }
+  Block near(std::int32_t group) const { return {near_kind, std::uint64_t(group)}; }
+  Block output(std::int32_t group) const { return {output_kind, std::uint64_t(group)}; }
 };
 
 /// Adds the tasks of one FMM evaluation to `graph`. `kernel` must outlive the graph.
@@ -84,27 +88,35 @@ void add_fmm_passes(TaskGraph& graph, const fmm::Quadtree& tree, const fmm::Inte
   const Applies child_target = [](const fmm::Cell& c) { return c.n_tgt() > 0 && c.parent >= 0; };
   const Applies leaf_target = [](const fmm::Cell& c) { return c.is_leaf() && c.n_tgt() > 0; };
 
-  // What each pass reads, per group.
+  // What each pass reads, per group, each block once (a stamp per group, no sort).
+  std::vector<std::int32_t> stamp(groups.groups.size(), -1);
+  std::int32_t current = 0;
+  auto once = [&](std::int32_t g) {
+    if (stamp[g] == current) return false;
+    stamp[g] = current;
+    return true;
+  };
   auto child_multipoles = [&](const FmmGroup& g) {
     Blocks out;
     for (std::int32_t c = g.begin; c < g.end; ++c)
       if (!cells[c].is_leaf())
         for (std::int32_t k = groups.group_of[cells[c].child_begin];
              k <= groups.group_of[cells[c].child_end - 1]; ++k)
-          out.push_back(B.multipole(k));
+          if (once(k)) out.push_back(B.multipole(k));
     return out;
   };
   auto source_multipoles = [&](const FmmGroup& g) {
     Blocks out;
     for (std::int32_t c = g.begin; c < g.end; ++c)
       for (const std::int32_t* s = lists.m2l.begin(c); s != lists.m2l.end(c); ++s)
-        out.push_back(B.multipole(groups.group_of[*s]));
+        if (once(groups.group_of[*s])) out.push_back(B.multipole(groups.group_of[*s]));
     return out;
   };
   auto parent_locals = [&](const FmmGroup& g) {
     Blocks out;
     for (std::int32_t c = g.begin; c < g.end; ++c)
-      if (cells[c].parent >= 0) out.push_back(B.local(groups.group_of[cells[c].parent]));
+      if (cells[c].parent >= 0 && once(groups.group_of[cells[c].parent]))
+        out.push_back(B.local(groups.group_of[cells[c].parent]));
     return out;
   };
 
@@ -150,11 +162,8 @@ void add_fmm_passes(TaskGraph& graph, const fmm::Quadtree& tree, const fmm::Inte
         for (std::int32_t c = g.begin; c < g.end; ++c)
           if (row.applies(cells[c])) work.push_back(c);
         if (work.empty()) continue;
-        Blocks reads = row.reads(g, gi);
-        std::sort(reads.begin(), reads.end(), [](const Block& a, const Block& b) {
-          return a.kind != b.kind ? a.kind < b.kind : a.index < b.index;
-        });
-        reads.erase(std::unique(reads.begin(), reads.end()), reads.end());
+        ++current;
+        const Blocks reads = row.reads(g, gi);
         graph.add(std::string(row.name) + " l" + std::to_string(level) + " g" +
                       std::to_string(g.index_in_level),
                   row.name, row.priority, reads, row.writes(g, gi),

@@ -10,7 +10,6 @@
 #include <mutex>
 #include <sstream>
 #include <stdexcept>
-#include <unordered_map>
 
 namespace mrf::engine {
 namespace {
@@ -50,7 +49,14 @@ struct TaskGraph::Impl {
   std::shared_ptr<Scheduler> scheduler;
   std::vector<Task> tasks;
   std::map<std::string, std::uint32_t> kinds;
-  std::unordered_map<std::uint64_t, BlockState> blocks;  // key: kind << 48 | index
+  std::vector<std::vector<BlockState>> blocks;  // [kind][index]
+
+  BlockState& state(const Block& b) {
+    if (b.kind >= blocks.size()) blocks.resize(b.kind + 1);
+    auto& v = blocks[b.kind];
+    if (b.index >= v.size()) v.resize(std::max<std::size_t>(b.index + 1, 2 * v.size()));
+    return v[b.index];
+  }
   std::unique_ptr<tbb::flow::graph> graph;
   std::unique_ptr<tbb::flow::broadcast_node<tbb::flow::continue_msg>> start;
   std::vector<std::unique_ptr<tbb::flow::continue_node<tbb::flow::continue_msg>>> nodes;
@@ -125,22 +131,21 @@ int TaskGraph::add(std::string name, std::string pass, int priority,
   if (impl_->graph) throw std::logic_error("TaskGraph::add after the graph has run");
   const int id = static_cast<int>(impl_->tasks.size());
   Task t{std::move(name), std::move(pass), priority, std::move(body), {}, 0.0};
-  auto key = [](const Block& b) { return (static_cast<std::uint64_t>(b.kind) << 48) | b.index; };
   for (const Block& b : reads) {
-    BlockState& s = impl_->blocks[key(b)];
+    BlockState& s = impl_->state(b);
     if (s.last_writer >= 0) t.preds.push_back(s.last_writer);
   }
   for (const Block& b : writes) {
-    BlockState& s = impl_->blocks[key(b)];
+    BlockState& s = impl_->state(b);
     if (s.last_writer >= 0) t.preds.push_back(s.last_writer);
     for (int r : s.readers)
       if (r != id) t.preds.push_back(r);
   }
   // Update the block states after collecting, so a task reading and writing the same
   // block does not depend on itself.
-  for (const Block& b : reads) impl_->blocks[key(b)].readers.push_back(id);
+  for (const Block& b : reads) impl_->state(b).readers.push_back(id);
   for (const Block& b : writes) {
-    BlockState& s = impl_->blocks[key(b)];
+    BlockState& s = impl_->state(b);
     s.last_writer = id;
     s.readers.clear();
   }

@@ -1,7 +1,6 @@
 #include <algorithm>
 #include <cassert>
 #include <cmath>
-
 #include <mrfluid/fmm/detail/clones.hpp>
 #include <mrfluid/fmm/expansions.hpp>
 

@@ -44,7 +44,8 @@ InteractionLists build_interaction_lists(const Quadtree& tree, double theta) {
               queue.pop_back();
               const Cell& S = tree.cells[s];
               if (S.n_src() == 0) continue;
-              const double d = std::hypot(S.cx - T.cx, S.cy - T.cy);
+              const double dx = S.cx - T.cx, dy = S.cy - T.cy;
+              const double d = std::sqrt(dx * dx + dy * dy);
               if (accepts(S.src_radius, T.tgt_radius, d, theta)) {
                 m2l[t].push_back(s);
               } else if (T.is_leaf() && S.is_leaf()) {

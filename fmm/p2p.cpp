@@ -1,7 +1,6 @@
 // Compiled with -ffast-math (see cmake/mrfluid_settings.cmake): the source loop is a
 // reduction that must be reassociated to vectorise, and log() then maps to libmvec.
 #include <cmath>
-
 #include <mrfluid/fmm/detail/clones.hpp>
 #include <mrfluid/fmm/p2p.hpp>
 

@@ -12,7 +12,8 @@ Parameters parameters_for(double eps) {
   eps = std::clamp(eps, 1e-15, 1e-1);
   Parameters prm;
   prm.theta = 0.45;
-  prm.order = std::clamp(static_cast<int>(std::ceil(std::log(eps / 0.1) / std::log(prm.theta))), 4, 64);
+  prm.order =
+      std::clamp(static_cast<int>(std::ceil(std::log(eps / 0.1) / std::log(prm.theta))), 4, 64);
   prm.leaf_size = 40;
   return prm;
 }

@@ -1,6 +1,5 @@
 #include <oneapi/tbb/parallel_for.h>
 #include <oneapi/tbb/parallel_reduce.h>
-#include <oneapi/tbb/parallel_sort.h>
 
 #include <algorithm>
 #include <array>
@@ -33,6 +32,55 @@ std::uint64_t compact_bits(std::uint64_t v) {
   v = (v | (v >> 8)) & 0x0000ffff0000ffffULL;
   v = (v | (v >> 16)) & 0x00000000ffffffffULL;
   return v;
+}
+
+double squared(double dx, double dy) {
+  return dx * dx + dy * dy;
+}
+
+// Stable LSD radix sort of 64-bit keys with an index payload, 11 bits a pass. Chunk
+// boundaries are fixed by n alone, so the work split, like the result, does not depend
+// on the number of threads. Passes whose digit is the same for every key are skipped.
+void radix_sort(std::vector<std::uint64_t>& key, std::vector<std::int32_t>& idx) {
+  constexpr int bits = 8, buckets = 1 << bits;
+  const std::size_t n = key.size();
+  const std::size_t chunks = std::clamp<std::size_t>(n / 32768, 1, 64);
+  const std::size_t len = (n + chunks - 1) / chunks;
+  std::vector<std::uint64_t> key2(n);
+  std::vector<std::int32_t> idx2(n);
+  std::vector<std::size_t> count(chunks * buckets);
+  for (int shift = 0; shift < 64; shift += bits) {
+    std::fill(count.begin(), count.end(), 0);
+    tbb::parallel_for(std::size_t{0}, chunks, [&](std::size_t c) {
+      std::size_t* h = &count[c * buckets];
+      for (std::size_t i = c * len; i < std::min(n, (c + 1) * len); ++i)
+        ++h[(key[i] >> shift) & (buckets - 1)];
+    });
+    // Exclusive prefix in (digit, chunk) order: the position of each chunk's first key
+    // of each digit.
+    std::size_t total = 0, used = 0;
+    for (int d = 0; d < buckets; ++d) {
+      std::size_t in_digit = 0;
+      for (std::size_t c = 0; c < chunks; ++c) {
+        const std::size_t k = count[c * buckets + d];
+        count[c * buckets + d] = total;
+        total += k;
+        in_digit += k;
+      }
+      used += in_digit > 0;
+    }
+    if (used <= 1) continue;  // every key has this digit: nothing moves
+    tbb::parallel_for(std::size_t{0}, chunks, [&](std::size_t c) {
+      std::size_t* pos = &count[c * buckets];
+      for (std::size_t i = c * len; i < std::min(n, (c + 1) * len); ++i) {
+        const std::size_t at = pos[(key[i] >> shift) & (buckets - 1)]++;
+        key2[at] = key[i];
+        idx2[at] = idx[i];
+      }
+    });
+    key.swap(key2);
+    idx.swap(idx2);
+  }
 }
 
 struct Box {
@@ -87,13 +135,13 @@ struct Frame {
   double x0, y0, side;  // lower-left corner and side of the root square
 };
 
-// Sorts points by Morton key; returns the keys in sorted order and fills the sorted
-// coordinates and the permutation. (key, index) pairs are unique, so the order does
-// not depend on the sort's scheduling.
+// Sorts points by Morton key (ties in input order); returns the keys in sorted order
+// and fills the sorted coordinates and the permutation.
 std::vector<std::uint64_t> sort_points(PointsView p, const Frame& f, std::vector<double>& xs,
                                        std::vector<double>& ys, std::vector<std::int32_t>& index) {
   const std::size_t n = p.size();
-  std::vector<std::pair<std::uint64_t, std::int32_t>> keyed(n);
+  std::vector<std::uint64_t> keys(n);
+  index.resize(n);
   const double scale = static_cast<double>(1ULL << max_tree_level) / f.side;
   const double top = static_cast<double>((1ULL << max_tree_level) - 1);
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 4096), [&](const auto& r) {
@@ -101,20 +149,17 @@ std::vector<std::uint64_t> sort_points(PointsView p, const Frame& f, std::vector
       const double qx = std::clamp(std::floor((p.x[i] - f.x0) * scale), 0.0, top);
       const double qy = std::clamp(std::floor((p.y[i] - f.y0) * scale), 0.0, top);
       const auto ix = static_cast<std::uint64_t>(qx), iy = static_cast<std::uint64_t>(qy);
-      keyed[i] = {spread_bits(ix) | (spread_bits(iy) << 1), static_cast<std::int32_t>(i)};
+      keys[i] = spread_bits(ix) | (spread_bits(iy) << 1);
+      index[i] = static_cast<std::int32_t>(i);
     }
   });
-  tbb::parallel_sort(keyed.begin(), keyed.end());
-  std::vector<std::uint64_t> keys(n);
+  radix_sort(keys, index);
   xs.resize(n);
   ys.resize(n);
-  index.resize(n);
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 4096), [&](const auto& r) {
     for (std::size_t i = r.begin(); i < r.end(); ++i) {
-      keys[i] = keyed[i].first;
-      index[i] = keyed[i].second;
-      xs[i] = p.x[keyed[i].second];
-      ys[i] = p.y[keyed[i].second];
+      xs[i] = p.x[index[i]];
+      ys[i] = p.y[index[i]];
     }
   });
   return keys;
@@ -233,13 +278,15 @@ Quadtree build_quadtree(PointsView sources, PointsView targets, int leaf_size) {
             double rs = 0, rt = 0;
             if (cell.is_leaf()) {
               for (std::int32_t i = cell.src_begin; i < cell.src_end; ++i)
-                rs = std::max(rs, std::hypot(t.src_x[i] - cell.cx, t.src_y[i] - cell.cy));
+                rs = std::max(rs, squared(t.src_x[i] - cell.cx, t.src_y[i] - cell.cy));
               for (std::int32_t i = cell.tgt_begin; i < cell.tgt_end; ++i)
-                rt = std::max(rt, std::hypot(tx[i] - cell.cx, ty[i] - cell.cy));
+                rt = std::max(rt, squared(tx[i] - cell.cx, ty[i] - cell.cy));
+              rs = std::sqrt(rs);
+              rt = std::sqrt(rt);
             } else {
               for (std::int32_t k = cell.child_begin; k < cell.child_end; ++k) {
                 const Cell& ch = t.cells[k];
-                const double d = std::hypot(ch.cx - cell.cx, ch.cy - cell.cy);
+                const double d = std::sqrt(squared(ch.cx - cell.cx, ch.cy - cell.cy));
                 if (ch.n_src() > 0) rs = std::max(rs, d + ch.src_radius);
                 if (ch.n_tgt() > 0) rt = std::max(rt, d + ch.tgt_radius);
               }

@@ -113,7 +113,8 @@ int main(int argc, char** argv) {
         for (auto s = li.p2p.begin(c); s != li.p2p.end(c); ++s)
           pairs += static_cast<double>(tr.cells[c].n_tgt()) * tr.cells[*s].n_src();
       }
-      m2l_per_cell = static_cast<double>(li.m2l.items.size()) / std::max<std::size_t>(1, with_targets);
+      m2l_per_cell =
+          static_cast<double>(li.m2l.items.size()) / std::max<std::size_t>(1, with_targets);
       p2p_sources_per_target = pairs / static_cast<double>(n);
       tasks = fmm.graph().size();
       edges = fmm.graph().edges();
