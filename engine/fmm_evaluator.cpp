@@ -4,6 +4,7 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <mrfluid/engine/detail/buffer.hpp>
 #include <mrfluid/engine/fmm_evaluator.hpp>
 #include <mrfluid/engine/fmm_graph.hpp>
 #include <mrfluid/fmm/expansions.hpp>
@@ -22,7 +23,7 @@ double seconds_since(Clock::time_point t0) {
 }
 
 // Default task granularity, chosen by measurement (perf/RESULTS.md).
-constexpr int default_cells_per_task = 32;
+constexpr int default_cells_per_task = 64;
 
 }  // namespace
 
@@ -40,8 +41,8 @@ struct FmmEvaluator::Plan {
   // Per evaluation, in tree order.
   std::vector<double> charge, dipole_x, dipole_y;
   bool has_charge = false, has_dipole = false;
-  std::vector<complex> multipole, local;  // cells x order
-  std::vector<double> pot, gx, gy;        // targets
+  engine::detail::Buffer<complex> multipole, local;  // cells x order
+  engine::detail::Buffer<double> pot, gx, gy;        // targets
   std::span<double> out_pot;
   std::span<complex> out_grad;
 
@@ -134,8 +135,8 @@ struct FmmEvaluator::Plan {
     std::fill_n(gx.begin() + b, n, 0.0);
     std::fill_n(gy.begin() + b, n, 0.0);
     fmm::p2p({blk.x, blk.y, blk.q, blk.dx, blk.dy}, std::span(tree.target_x()).subspan(b, n),
-             std::span(tree.target_y()).subspan(b, n), std::span(pot).subspan(b, n),
-             std::span(gx).subspan(b, n), std::span(gy).subspan(b, n));
+             std::span(tree.target_y()).subspan(b, n), std::span<double>(pot).subspan(b, n),
+             std::span<double>(gx).subspan(b, n), std::span<double>(gy).subspan(b, n));
   }
   void l2p(std::int32_t c) {
     const fmm::Cell& cell = tree.cells[c];
@@ -143,8 +144,8 @@ struct FmmEvaluator::Plan {
     const auto b = static_cast<std::size_t>(cell.tgt_begin);
     const auto n = static_cast<std::size_t>(cell.n_tgt());
     fmm::l2p(*tables, lc(c), cell.cx, cell.cy, cell.half, std::span(tree.target_x()).subspan(b, n),
-             std::span(tree.target_y()).subspan(b, n), std::span(pot).subspan(b, n),
-             std::span(gx).subspan(b, n), std::span(gy).subspan(b, n));
+             std::span(tree.target_y()).subspan(b, n), std::span<double>(pot).subspan(b, n),
+             std::span<double>(gx).subspan(b, n), std::span<double>(gy).subspan(b, n));
     // Results go straight to the caller's order.
     for (std::size_t i = b; i < b + n; ++i) {
       if (!out_pot.empty()) out_pot[index[i]] = pot[i];
@@ -186,11 +187,13 @@ FmmEvaluator::FmmEvaluator(std::shared_ptr<engine::Scheduler> scheduler, fmm::Po
   const auto t0 = Clock::now();
   P.tables = std::make_unique<fmm::ExpansionTables>(P.prm.order);
   const std::size_t coeffs = P.tree.cells.size() * static_cast<std::size_t>(P.prm.order);
-  P.multipole.resize(coeffs);
-  P.local.resize(coeffs);
-  P.pot.resize(P.tree.n_tgt());
-  P.gx.resize(P.tree.n_tgt());
-  P.gy.resize(P.tree.n_tgt());
+  P.scheduler->execute([&] {
+    P.multipole.assign(coeffs);
+    P.local.assign(coeffs);
+    P.pot.assign(P.tree.n_tgt());
+    P.gx.assign(P.tree.n_tgt());
+    P.gy.assign(P.tree.n_tgt());
+  });
   P.groups = engine::make_fmm_groups(P.tree, cpt);
   P.graph = std::make_unique<engine::TaskGraph>(P.scheduler);
   engine::add_fmm_passes(*P.graph, P.tree, P.lists, P.groups, P);
@@ -254,6 +257,19 @@ void FmmEvaluator::evaluate(fmm::StrengthsView s, std::span<double> potential,
                                   " has a non-finite strength");
   });
   P.graph->run();
+}
+
+int FmmEvaluator::add_after(std::string name, std::function<void()> fn) {
+  engine::TaskGraph& G = *plan_->graph;
+  const engine::FmmBlocks B(G);
+  std::vector<engine::Block> reads;
+  for (std::size_t g = 0; g < plan_->groups.groups.size(); ++g)
+    reads.push_back(B.output(static_cast<std::int32_t>(g)));
+  return G.add(std::move(name), "after", 0, reads, {}, std::move(fn));
+}
+
+int FmmEvaluator::add_alongside(std::string name, std::function<void()> fn) {
+  return plan_->graph->add(std::move(name), "alongside", 0, {}, {}, std::move(fn));
 }
 
 std::size_t FmmEvaluator::n_sources() const {

@@ -16,6 +16,7 @@
 //   std::vector<std::complex<double>> g(x.size());
 //   fmm.evaluate({.charge = q}, u, g);
 #include <complex>
+#include <functional>
 #include <memory>
 #include <mrfluid/engine/scheduler.hpp>
 #include <mrfluid/engine/task_graph.hpp>
@@ -62,6 +63,13 @@ class FmmEvaluator {
   /// non-finite strengths (naming the first).
   void evaluate(fmm::StrengthsView strengths, std::span<double> potential,
                 std::span<fmm::complex> gradient);
+
+  /// Adds work to every evaluation's task graph (before the first evaluate()): a task
+  /// that runs once all results are written (force integration, output), or one that
+  /// runs alongside the passes and shares the cores with them (boundary-element
+  /// near-field assembly). Returns the task id in graph().
+  int add_after(std::string name, std::function<void()> fn);
+  int add_alongside(std::string name, std::function<void()> fn);
 
   std::size_t n_sources() const;
   std::size_t n_targets() const;

@@ -1,4 +1,5 @@
 #include <oneapi/tbb/parallel_for.h>
+#include <oneapi/tbb/scalable_allocator.h>
 
 #include <cmath>
 #include <mrfluid/fmm/interaction_lists.hpp>
@@ -7,7 +8,11 @@
 namespace mrf::fmm {
 namespace {
 
-void flatten(const std::vector<std::vector<std::int32_t>>& rows, CellLists& out) {
+// Per-cell scratch lists come from TBB's scalable allocator: hundreds of thousands of
+// small vectors are filled concurrently, which the system allocator serialises.
+using List = std::vector<std::int32_t, tbb::scalable_allocator<std::int32_t>>;
+
+void flatten(const std::vector<List>& rows, CellLists& out) {
   out.offset.assign(rows.size() + 1, 0);
   for (std::size_t r = 0; r < rows.size(); ++r)
     out.offset[r + 1] = out.offset[r] + static_cast<std::int64_t>(rows[r].size());
@@ -22,7 +27,7 @@ void flatten(const std::vector<std::vector<std::int32_t>>& rows, CellLists& out)
 InteractionLists build_interaction_lists(const Quadtree& tree, double theta) {
   if (!(theta > 0 && theta < 1)) throw std::invalid_argument("fmm: theta must be in (0, 1)");
   const std::size_t n = tree.cells.size();
-  std::vector<std::vector<std::int32_t>> m2l(n), p2p(n), deferred(n);
+  std::vector<List> m2l(n), p2p(n), deferred(n);
 
   // Top-down over target cells; a cell's candidates are the sources its parent could
   // neither accept nor settle (its "deferred" list). The root starts from the root.
@@ -30,7 +35,7 @@ InteractionLists build_interaction_lists(const Quadtree& tree, double theta) {
     tbb::parallel_for(
         tbb::blocked_range<std::int32_t>(tree.level_begin[level], tree.level_begin[level + 1], 16),
         [&](const auto& r) {
-          std::vector<std::int32_t> queue;
+          List queue;
           for (std::int32_t t = r.begin(); t < r.end(); ++t) {
             const Cell& T = tree.cells[t];
             if (T.n_tgt() == 0) continue;
@@ -62,7 +67,7 @@ InteractionLists build_interaction_lists(const Quadtree& tree, double theta) {
     // The parents' deferred lists are no longer needed.
     if (level > 0)
       for (std::int32_t c = tree.level_begin[level - 1]; c < tree.level_begin[level]; ++c)
-        std::vector<std::int32_t>().swap(deferred[c]);
+        List().swap(deferred[c]);
   }
   InteractionLists lists;
   lists.theta = theta;

@@ -76,3 +76,27 @@ TEST_CASE("fmm: bad input is rejected with a clear message") {
   CHECK_THROWS_AS(FmmEvaluator({x, y}, {.eps = -1.0}), std::invalid_argument);
   CHECK_THROWS_AS(FmmEvaluator({x, y}, {.eps = NAN}), std::invalid_argument);
 }
+
+TEST_CASE("fmm: work added after and alongside the evaluation") {
+  std::vector<double> x, y, q;
+  for (int i = 0; i < 5000; ++i) {
+    x.push_back(std::sin(1.3 * i));
+    y.push_back(std::cos(0.7 * i) * std::sin(0.1 * i));
+    q.push_back(1.0 + (i % 5));
+  }
+  FmmEvaluator f({x, y}, {.eps = 1e-6, .threads = 2, .cells_per_task = 4});
+  std::vector<double> u(x.size());
+  std::vector<complex> g(x.size());
+  std::vector<double> seen;
+  int alongside = 0;
+  const int after = f.add_after("copy results", [&] { seen = u; });
+  f.add_alongside("independent", [&] { ++alongside; });
+  // The after-task depends on every task that writes results.
+  CHECK(f.graph().predecessors(after).size() > 0);
+  for (int run = 1; run <= 2; ++run) {
+    std::fill(u.begin(), u.end(), 0.0);
+    f.evaluate({.charge = q}, u, g);
+    CHECK(seen == u);
+    CHECK(alongside == run);
+  }
+}
