@@ -6,6 +6,19 @@
 
 namespace mrf::fmm {
 
+namespace {
+
+// out[k] = a[k] r^k, k = 0 .. p-1: the rescaling every translation starts with.
+void times_powers(std::span<const complex> a, complex r, int p, complex* out) {
+  complex pw = 1.0;
+  for (int k = 0; k < p; ++k) {
+    out[k] = a[k] * pw;
+    pw *= r;
+  }
+}
+
+}  // namespace
+
 ExpansionTables::ExpansionTables(int order)
     : p(order), m2l(order * order, 0.0), m2m(order * order, 0.0), l2l(order * order, 0.0) {
   // Pascal's triangle up to row 2p.
@@ -55,11 +68,7 @@ void m2m(const ExpansionTables& t, std::span<const complex> a, complex cc, doubl
   const complex r = sc / z0, up = z0 / sp;
   complex beta[128];
   assert(p <= 128);
-  complex pw = 1.0;
-  for (int k = 1; k < p; ++k) {
-    pw *= r;
-    beta[k] = a[k] * pw;
-  }
+  times_powers(a, r, p, beta);
   out[0] += a[0];
   complex upl = 1.0;
   for (int l = 1; l < p; ++l) {
@@ -82,11 +91,7 @@ void m2l(const ExpansionTables& t, std::span<const complex> a, complex cs, doubl
   const complex r = -ss / z0, down = st / z0;
   complex alpha[128];
   assert(p <= 128);
-  complex pw = 1.0;
-  for (int k = 1; k < p; ++k) {
-    pw *= r;
-    alpha[k] = a[k] * pw;
-  }
+  times_powers(a, r, p, alpha);
   complex b0 = a[0].real() * std::log(-z0);
   for (int k = 1; k < p; ++k) b0 += alpha[k];
   b[0] += b0;
@@ -198,11 +203,7 @@ void l2l(const ExpansionTables& t, std::span<const complex> b, complex cp, doubl
   const complex r = z0 / sp, down = sc / z0;
   complex gamma[128];
   assert(p <= 128);
-  complex pw = 1.0;
-  for (int k = 0; k < p; ++k) {
-    gamma[k] = b[k] * pw;
-    pw *= r;
-  }
+  times_powers(b, r, p, gamma);
   complex dl = 1.0;
   for (int l = 0; l < p; ++l) {
     complex sum = 0;
