@@ -197,6 +197,7 @@ FmmEvaluator::FmmEvaluator(std::shared_ptr<engine::Scheduler> scheduler, fmm::Po
   P.groups = engine::make_fmm_groups(P.tree, cpt);
   P.graph = std::make_unique<engine::TaskGraph>(P.scheduler);
   engine::add_fmm_passes(*P.graph, P.tree, P.lists, P.groups, P);
+  P.graph->prepare();
   P.times.graph = seconds_since(t0);
 }
 

@@ -64,7 +64,7 @@ class FmmEvaluator {
   void evaluate(fmm::StrengthsView strengths, std::span<double> potential,
                 std::span<fmm::complex> gradient);
 
-  /// Adds work to every evaluation's task graph (before the first evaluate()): a task
+  /// Adds work to every evaluation's task graph: a task
   /// that runs once all results are written (force integration, output), or one that
   /// runs alongside the passes and shares the cores with them (boundary-element
   /// near-field assembly). Returns the task id in graph().

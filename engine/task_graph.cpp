@@ -67,6 +67,15 @@ struct TaskGraph::Impl {
   std::vector<std::vector<Event>> events;  // per arena slot
   std::mutex error_mutex;
 
+  void teardown() {
+    if (!graph) return;
+    scheduler->execute([&] {
+      nodes.clear();
+      start.reset();
+      graph.reset();
+    });
+  }
+
   void build() {
     graph = std::make_unique<tbb::flow::graph>();
     start = std::make_unique<tbb::flow::broadcast_node<tbb::flow::continue_msg>>(*graph);
@@ -108,15 +117,15 @@ TaskGraph::TaskGraph(std::shared_ptr<Scheduler> scheduler) : impl_(std::make_uni
   impl_->events.resize(impl_->scheduler->threads());
 }
 
+// The flow graph must be destroyed inside the arena it was built in.
 TaskGraph::~TaskGraph() {
-  // The flow graph must be destroyed inside the arena it was built in.
-  if (impl_->graph) {
-    impl_->scheduler->execute([&] {
-      impl_->nodes.clear();
-      impl_->start.reset();
-      impl_->graph.reset();
-    });
-  }
+  impl_->teardown();
+}
+
+void TaskGraph::prepare() {
+  impl_->scheduler->execute([&] {
+    if (!impl_->graph) impl_->build();
+  });
 }
 
 Block TaskGraph::block(const std::string& kind, std::uint64_t index) {
@@ -128,7 +137,7 @@ Block TaskGraph::block(const std::string& kind, std::uint64_t index) {
 int TaskGraph::add(std::string name, std::string pass, int priority,
                    const std::vector<Block>& reads, const std::vector<Block>& writes,
                    std::function<void()> body) {
-  if (impl_->graph) throw std::logic_error("TaskGraph::add after the graph has run");
+  impl_->teardown();  // the flow graph is rebuilt at the next prepare() or run()
   const int id = static_cast<int>(impl_->tasks.size());
   Task t{std::move(name), std::move(pass), priority, std::move(body), {}, 0.0};
   for (const Block& b : reads) {

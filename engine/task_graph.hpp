@@ -48,9 +48,13 @@ class TaskGraph {
   Block block(const std::string& kind, std::uint64_t index);
 
   /// Adds a task after all tasks added before it; higher priority runs first when
-  /// several tasks are ready. Returns the task's id. Not allowed after the first run().
+  /// several tasks are ready. Returns the task's id. Adding to a graph that has run
+  /// rebuilds its flow graph at the next run.
   int add(std::string name, std::string pass, int priority, const std::vector<Block>& reads,
           const std::vector<Block>& writes, std::function<void()> body);
+
+  /// Builds the flow graph now rather than at the first run() (it is reused after).
+  void prepare();
 
   /// Runs every task once; rethrows the first exception a task threw.
   void run();

@@ -58,7 +58,12 @@ TEST_CASE("task graph: a chain and a fan run in dependency order, many times") {
     }
     CHECK(g.size() == 10);
     CHECK(g.edges() == 16);
-    CHECK_THROWS_AS(g.add("late", "p", 0, {}, {}, [] {}), std::logic_error);
+    // A task added after runs is part of the next run, after the join.
+    int late = 0;
+    g.add("late", "p", 0, {}, {g.block("leaf", 1)}, [&] { late = order.back(); });
+    order.clear();
+    g.run();
+    CHECK(late == 99);
   }
 }
 
