@@ -127,3 +127,34 @@ TEST_CASE("expansions: P2M-M2M-M2L-L2L-L2P converges geometrically in the order"
   }
   CHECK(prev < 1e-14);
 }
+
+TEST_CASE("m2l_gather equals the sum of single m2l translations") {
+  // 45 sources (more than one batch of 32) around one target cell.
+  const int p = 17;
+  ExpansionTables T(p);
+  std::mt19937_64 rng(4);
+  std::uniform_real_distribution<double> U(-1, 1);
+  std::vector<std::vector<complex>> mps;
+  std::vector<M2LSource> srcs;
+  for (int j = 0; j < 45; ++j) {
+    std::vector<complex> a(p);
+    a[0] = U(rng);
+    for (int k = 1; k < p; ++k) a[k] = complex(U(rng), U(rng)) * std::pow(0.5, k);
+    mps.push_back(a);
+  }
+  for (int j = 0; j < 45; ++j) {
+    const double ang = 0.4 * j;
+    srcs.push_back({mps[j].data(),
+                    complex((3 + j % 4) * std::cos(ang), (3 + j % 4) * std::sin(ang)),
+                    0.25 + 0.01 * j});
+  }
+  const complex ct(0.1, -0.2);
+  std::vector<complex> ref(p), got(p);
+  for (const auto& s : srcs)
+    m2l(T, {s.multipole, static_cast<std::size_t>(p)}, s.centre, s.scale, ct, 0.5, ref);
+  m2l_gather(T, srcs, ct, 0.5, got);
+  double scale = 0;
+  for (auto v : ref) scale = std::max(scale, std::abs(v));
+  CHECK(std::abs(got[0].real() - ref[0].real()) <= 1e-13 * scale);  // only Re b_0 is used
+  for (int l = 1; l < p; ++l) CHECK(std::abs(got[l] - ref[l]) <= 1e-13 * scale);
+}
