@@ -9,10 +9,6 @@ namespace {
 
 // One target against a block of sources; the formulas of p2p.hpp with 1/(z - w) =
 // (dx - i dy) / r^2 and log|z - w| = log(r^2) / 2. Coincident points are masked.
-// Cloned per instruction set and picked at load time (GCC ifunc), so a portable
-// build still runs the AVX2 / AVX-512 code (and libmvec's vector log) where it can.
-#define MRF_KERNEL_CLONES \
-  __attribute__((target_clones("default", "arch=x86-64-v3", "arch=x86-64-v4")))
 
 template <bool Charges, bool Dipoles>
 MRF_KERNEL_CLONES void p2p_kernel(const SourceBlock& src, std::span<const double> tx,
