@@ -35,7 +35,7 @@ include(cmake/mrfluid_settings.cmake)
 # directory links each module folder under mrfluid/.
 set(MRFLUID_INCLUDE_DIR ${PROJECT_BINARY_DIR}/include)
 file(MAKE_DIRECTORY ${MRFLUID_INCLUDE_DIR}/mrfluid)
-foreach(module fmm engine)
+foreach(module fmm engine bem io dynamics)
   if(NOT EXISTS ${MRFLUID_INCLUDE_DIR}/mrfluid/${module})
     file(CREATE_LINK ${PROJECT_SOURCE_DIR}/${module} ${MRFLUID_INCLUDE_DIR}/mrfluid/${module} SYMBOLIC)
   endif()
@@ -43,10 +43,11 @@ endforeach()
 
 add_subdirectory(fmm)
 add_subdirectory(engine)
+add_subdirectory(bem)
 
 add_library(mrfluid INTERFACE)
 add_library(mrfluid::mrfluid ALIAS mrfluid)
-target_link_libraries(mrfluid INTERFACE mrfluid::fmm mrfluid::engine)
+target_link_libraries(mrfluid INTERFACE mrfluid::fmm mrfluid::engine mrfluid::bem)
 
 if(MRFLUID_BUILD_TESTS OR MRFLUID_BUILD_PERF)
   add_subdirectory(tests/support)

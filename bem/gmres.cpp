@@ -1,0 +1,122 @@
+#include <oneapi/tbb/blocked_range.h>
+#include <oneapi/tbb/parallel_reduce.h>
+
+#include <cmath>
+#include <mrfluid/bem/gmres.hpp>
+
+namespace mrf::bem {
+
+double dot(std::span<const double> a, std::span<const double> b) {
+  return tbb::parallel_deterministic_reduce(
+      tbb::blocked_range<std::size_t>(0, a.size(), 4096), 0.0,
+      [&](const tbb::blocked_range<std::size_t>& r, double s) {
+        for (std::size_t i = r.begin(); i != r.end(); ++i) s += a[i] * b[i];
+        return s;
+      },
+      [](double x, double y) { return x + y; });
+}
+
+namespace {
+
+double norm(std::span<const double> a) {
+  return std::sqrt(dot(a, a));
+}
+
+void axpy(double alpha, std::span<const double> x, std::span<double> y) {
+  for (std::size_t i = 0; i < x.size(); ++i) y[i] += alpha * x[i];
+}
+
+}  // namespace
+
+GmresResult gmres(const LinearMap& A, const LinearMap& precondition, std::span<const double> b,
+                  std::span<double> x, const GmresOptions& options) {
+  const std::size_t n = b.size();
+  const int m = std::max(1, options.restart);
+  GmresResult result;
+  const double bnorm = norm(b);
+  if (bnorm == 0) {
+    std::fill(x.begin(), x.end(), 0.0);
+    result.converged = true;
+    return result;
+  }
+  // Krylov vectors grow on demand: most solves stop long before the restart length.
+  std::vector<std::vector<double>> V(1, std::vector<double>(n));
+  std::vector<double> H((m + 1) * m), cs(m), sn(m), g(m + 1), z(n), w(n);
+  auto h = [&](int i, int j) -> double& { return H[std::size_t(j) * (m + 1) + i]; };
+  auto apply_M = [&](std::span<const double> in, std::span<double> out) {
+    if (precondition)
+      precondition(in, out);
+    else
+      std::copy(in.begin(), in.end(), out.begin());
+  };
+  auto residual = [&](std::span<double> r) {
+    A(x, r);
+    for (std::size_t i = 0; i < n; ++i) r[i] = b[i] - r[i];
+  };
+
+  residual(V[0]);
+  double beta = norm(V[0]);
+  int false_convergences = 0;
+  while (true) {
+    if (beta / bnorm <= options.tolerance || result.iterations >= options.max_iterations) break;
+    for (auto& v : V[0]) v /= beta;
+    std::fill(g.begin(), g.end(), 0.0);
+    g[0] = beta;
+    int k = 0;
+    for (; k < m && result.iterations < options.max_iterations; ++k) {
+      if (V.size() < std::size_t(k) + 2) V.emplace_back(n);
+      apply_M(V[k], z);
+      A(z, V[k + 1]);
+      // Modified Gram-Schmidt, repeated once ("twice is enough") for the loss of
+      // orthogonality that high-contrast, near-contact systems provoke.
+      for (int pass = 0; pass < 2; ++pass)
+        for (int i = 0; i <= k; ++i) {
+          const double hij = dot(V[k + 1], V[i]);
+          h(i, k) = (pass ? h(i, k) : 0.0) + hij;
+          axpy(-hij, V[i], V[k + 1]);
+        }
+      h(k + 1, k) = norm(V[k + 1]);
+      if (h(k + 1, k) > 0)
+        for (auto& v : V[k + 1]) v /= h(k + 1, k);
+      for (int i = 0; i < k; ++i) {  // previous Givens rotations
+        const double t = cs[i] * h(i, k) + sn[i] * h(i + 1, k);
+        h(i + 1, k) = -sn[i] * h(i, k) + cs[i] * h(i + 1, k);
+        h(i, k) = t;
+      }
+      const double r = std::hypot(h(k, k), h(k + 1, k));
+      cs[k] = h(k, k) / r, sn[k] = h(k + 1, k) / r;
+      h(k, k) = r, h(k + 1, k) = 0;
+      g[k + 1] = -sn[k] * g[k];
+      g[k] = cs[k] * g[k];
+      ++result.iterations;
+      result.history.push_back(std::abs(g[k + 1]) / bnorm);
+      if (std::abs(g[k + 1]) / bnorm <= options.tolerance) {
+        ++k;
+        break;
+      }
+    }
+    // x += M^{-1} V_k y, with H y = g solved by back substitution.
+    std::vector<double> y(k);
+    for (int i = k - 1; i >= 0; --i) {
+      double s = g[i];
+      for (int j = i + 1; j < k; ++j) s -= h(i, j) * y[j];
+      y[i] = s / h(i, i);
+    }
+    std::fill(w.begin(), w.end(), 0.0);
+    for (int j = 0; j < k; ++j) axpy(y[j], V[j], w);
+    apply_M(w, z);
+    axpy(1.0, z, x);
+    residual(V[0]);
+    beta = norm(V[0]);
+    // When the recurrence's estimate said converged but the true residual (held up by
+    // the FMM's accuracy) does not follow, more restarts will not help beyond a couple.
+    if (result.history.back() <= options.tolerance && beta / bnorm > options.tolerance &&
+        ++false_convergences > 2)
+      break;
+  }
+  result.residual = beta / bnorm;
+  result.converged = result.residual <= options.tolerance;
+  return result;
+}
+
+}  // namespace mrf::bem

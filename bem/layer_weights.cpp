@@ -1,0 +1,215 @@
+#include <cmath>
+#include <mrfluid/bem/gauss_legendre.hpp>
+#include <mrfluid/bem/layer_weights.hpp>
+#include <numbers>
+#include <stdexcept>
+#include <vector>
+
+namespace mrf::bem {
+namespace {
+
+constexpr double inv_2pi = 0.5 / std::numbers::pi;
+constexpr int max_q = 64;
+
+// \int_{th1}^{th2} log|z - c - R e^{i theta}| R d theta, subdividing until each piece is
+// shorter than half its distance to z, where 16 Gauss points are exact to rounding.
+double arc_log_integral(complex d, double R, double th1, double th2, int depth) {
+  static const GaussLegendre g16 = gauss_legendre(16);
+  const double mid = 0.5 * (th1 + th2), half = 0.5 * (th2 - th1);
+  const double dist = std::abs(d - std::polar(R, mid));
+  if (depth < 40 && 2 * R * half > 0.5 * dist)
+    return arc_log_integral(d, R, th1, mid, depth + 1) +
+           arc_log_integral(d, R, mid, th2, depth + 1);
+  double s = 0;
+  for (int i = 0; i < 16; ++i)
+    s += g16.w[i] * std::log(std::abs(d - std::polar(R, mid + half * g16.t[i])));
+  return s * half * R;
+}
+
+}  // namespace
+
+double bernstein_rho(complex u) {
+  const complex s = std::sqrt(u - 1.0) * std::sqrt(u + 1.0);
+  return std::max(std::abs(u + s), std::abs(u - s));
+}
+
+void arc_weights(complex c, double R, double th1, double th2, complex z, double* pot,
+                 complex& grad) {
+  const complex d = z - c;
+  const complex z1 = std::polar(1.0, th1), z2 = std::polar(1.0, th2);
+  // \int R d theta / (d - R zeta) = (R / (i d)) [i (th2 - th1) - log((d - R z2)/(d - R z1))];
+  // the ratio's argument stays within (-pi, pi) for targets off the arc.
+  const complex I =
+      R / (complex(0, 1) * d) * (complex(0, th2 - th1) - std::log((d - R * z2) / (d - R * z1)));
+  grad = std::conj(inv_2pi * I);
+  if (pot) *pot = inv_2pi * arc_log_integral(d, R, th1, th2, 0);
+}
+
+void segment_weights(complex a, complex b, std::span<const double> t, std::span<const double> w,
+                     Layer layer, complex z, int on_node, std::span<double> pot,
+                     std::span<complex> grad) {
+  const int q = static_cast<int>(t.size());
+  if (q < 1 || q > max_q) throw std::invalid_argument("segment_weights: 1 <= q <= 64");
+  const complex h = 0.5 * (b - a), mid = 0.5 * (a + b);
+  const double L = std::abs(h);
+  // u: the target in the panel's own coordinate, the panel being [-1, 1].
+  const complex u = on_node >= 0 ? complex(t[on_node], 0) : (z - mid) / h;
+
+  // Q_k(u) = \int_{-1}^1 P_k(s) / (u - s) ds and its u-derivative, k = 0..q.
+  complex Q[max_q + 2], dQ[max_q + 2];
+  if (on_node >= 0) {
+    const double x = u.real();  // principal value on the panel itself
+    Q[0] = std::log((1 + x) / (1 - x));
+    dQ[0] = 1 / (x + 1) - 1 / (x - 1);
+  } else {
+    Q[0] = std::log(u + 1.0) - std::log(u - 1.0);
+    dQ[0] = 1.0 / (u + 1.0) - 1.0 / (u - 1.0);
+  }
+  if (on_node < 0 && bernstein_rho(u) > 1.5) {
+    // Further out the forward recurrence loses ~rho^k digits; a 64-point Gauss rule is
+    // exact to rounding there (its error ~rho^{-128}).
+    static const GaussLegendre g64 = gauss_legendre(64);
+    double P[max_q + 2];
+    for (int k = 1; k <= q + 1; ++k) Q[k] = dQ[k] = 0;
+    for (int i = 0; i < 64; ++i) {
+      legendre_values(g64.t[i], q + 2, P);
+      const complex inv = 1.0 / (u - g64.t[i]);
+      for (int k = 1; k <= q + 1; ++k) {
+        Q[k] += g64.w[i] * P[k] * inv;
+        dQ[k] -= g64.w[i] * P[k] * inv * inv;
+      }
+    }
+  } else {
+    for (int k = 0; k <= q; ++k) {
+      const complex ints = k == 0 ? 2.0 : 0.0;  // \int P_k
+      Q[k + 1] = (double(2 * k + 1) * (u * Q[k] - ints) - double(k) * (k ? Q[k - 1] : 0.0)) /
+                 double(k + 1);
+      dQ[k + 1] = (double(2 * k + 1) * (Q[k] + u * dQ[k]) - double(k) * (k ? dQ[k - 1] : 0.0)) /
+                  double(k + 1);
+    }
+  }
+  // Re \int P_k(s) log(u - s) ds: closed form for k = 0, Legendre identities above.
+  double logint[max_q + 1];
+  {
+    const complex up = u + 1.0, um = u - 1.0;
+    logint[0] = (up * std::log(up)).real() - (um * std::log(um)).real() - 2;
+    if (on_node >= 0) {
+      const double x = u.real();
+      logint[0] = (x + 1) * std::log(x + 1) - (x - 1) * std::log(1 - x) - 2;
+    }
+    for (int k = 1; k < q; ++k) logint[k] = (Q[k + 1] - Q[k - 1]).real() / (2 * k + 1);
+  }
+
+  double P[max_q];
+  const complex nu = complex(0, -1) * h / L;
+  for (int j = 0; j < q; ++j) {
+    legendre_values(t[j], q, P);
+    complex sQ = 0, sdQ = 0;
+    double sL = 0;
+    for (int k = 0; k < q; ++k) {
+      const double ak = 0.5 * (2 * k + 1) * w[j] * P[k];  // Legendre coefficient of e_j
+      sQ += ak * Q[k];
+      sdQ += ak * dQ[k];
+      sL += ak * logint[k];
+    }
+    if (layer == Layer::single) {
+      if (!pot.empty()) pot[j] = inv_2pi * L * (std::log(L) * w[j] + sL);
+      if (!grad.empty()) grad[j] = std::conj(inv_2pi * (L / h) * sQ);
+    } else {
+      if (!pot.empty()) pot[j] = -inv_2pi * sQ.imag();
+      if (!grad.empty()) grad[j] = std::conj(-inv_2pi * nu * (L / (h * h)) * sdQ);
+    }
+  }
+}
+
+void circle_weights(complex c, double R, double theta0, int n, complex z, int on_node,
+                    std::span<double> pot, std::span<complex> grad) {
+  if (n < 2 || n % 2) throw std::invalid_argument("circle_weights: n must be even and >= 2");
+  const int M = n / 2;
+  const complex dz = z - c;
+  const bool exterior = on_node >= 0 || std::abs(dz) >= R;
+  const double step = 2 * std::numbers::pi / n;
+  const complex zeta = on_node >= 0 ? std::polar(1.0, -(theta0 + step * on_node)) : R / dz;
+  const double logr = on_node >= 0 ? std::log(R) : std::log(std::abs(dz));
+  for (int j = 0; j < n; ++j) {
+    const double th = theta0 + step * j;
+    // Each node's interpolating trigonometric polynomial has coefficients
+    // a_m = e^{-i m th} / n (|m| < M), half that at the Nyquist mode |m| = M.
+    if (exterior) {
+      const complex s = zeta * std::polar(1.0, th);
+      complex sm = 1, sum = 0;
+      double sum_log = 0;
+      for (int m = 1; m <= M; ++m) {
+        sm *= s;
+        const double cm = m == M ? 0.5 : 1.0;
+        sum += cm * sm;
+        sum_log += cm * sm.real() / m;
+      }
+      if (!pot.empty()) pot[j] = R / n * (logr - sum_log);
+      if (!grad.empty()) {
+        complex g = std::conj(R / double(n) * (1.0 + sum) * zeta / R);
+        if (j == on_node) g -= 0.5 * std::polar(1.0, th);  // + side -> principal value
+        grad[j] = g;
+      }
+    } else {
+      const complex tt = dz / R * std::polar(1.0, -th);
+      complex tm = 1, sum = 0;
+      double sum_log = 0;
+      for (int m = 1; m <= M; ++m) {
+        const double cm = m == M ? 0.5 : 1.0;
+        sum += cm * tm;  // t^{m-1}
+        tm *= tt;
+        sum_log += cm * tm.real() / m;
+      }
+      if (!pot.empty()) pot[j] = R / n * (std::log(R) - sum_log);
+      if (!grad.empty()) grad[j] = std::conj(-std::polar(1.0, -th) * sum / double(n));
+    }
+  }
+}
+
+void point_weights(std::span<const complex> nodes, std::span<const double> ds,
+                   std::span<const complex> nu, Layer layer, complex z, std::span<double> pot,
+                   std::span<complex> grad) {
+  for (std::size_t j = 0; j < nodes.size(); ++j) {
+    const complex d = z - nodes[j];
+    if (d == complex(0, 0)) {
+      if (!pot.empty()) pot[j] = 0;
+      if (!grad.empty()) grad[j] = 0;
+      continue;
+    }
+    const double s = inv_2pi * ds[j];
+    const complex inv = 1.0 / d;
+    if (layer == Layer::single) {
+      if (!pot.empty()) pot[j] = s * std::log(std::abs(d));
+      if (!grad.empty()) grad[j] = std::conj(s * inv);
+    } else {
+      if (!pot.empty()) pot[j] = -s * (nu[j] * inv).real();
+      if (!grad.empty()) grad[j] = std::conj(s * nu[j] * inv * inv);
+    }
+  }
+}
+
+}  // namespace mrf::bem
+
+namespace mrf::bem {
+
+void circle_self_gradient(double theta0, std::span<const double> eta, std::span<complex> grad) {
+  const int n = int(eta.size()), M = n / 2;
+  double mean = 0;
+  for (double e : eta) mean += e;
+  mean /= n;
+  // Circulant kernel of the tangential part: (1/n) sum_{m=1}^{M-1} sin(2 pi m d / n).
+  std::vector<double> K(n, 0.0);
+  for (int d = 0; d < n; ++d) {
+    for (int m = 1; m < M; ++m) K[d] += std::sin(2 * std::numbers::pi * double(m) * d / n);
+    K[d] /= n;
+  }
+  for (int t = 0; t < n; ++t) {
+    double T = 0;
+    for (int j = 0; j < n; ++j) T += K[(t - j + n) % n] * eta[j];
+    const complex nu = std::polar(1.0, theta0 + 2 * std::numbers::pi * t / n);
+    grad[t] = nu * (0.5 * mean) + complex(0, 1) * nu * T;
+  }
+}
+
+}  // namespace mrf::bem

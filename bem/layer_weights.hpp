@@ -1,0 +1,61 @@
+#pragma once
+// Exact layer potentials of one boundary element, as weights on its nodal densities:
+// for a target z, pot[j] and grad[j] are the potential and gradient (d_x + i d_y) at z
+// of the element's interpolated density that is 1 at node j and 0 at the others.
+// Single layer S = (1/2 pi) \int log|z - q| rho ds, double layer
+// D = \int dG/dn_q rho ds = -(1/2 pi) Re \int nu rho ds / (z - q) (SPEC §2.1, §2.3).
+//
+// These are the near-field corrections of SPEC §2.4: the FMM sums each node as a point
+// source ("point" weights below); near an element that sum is replaced by the exact
+// integral. A target on the element itself (`on_node` >= 0) gets the principal value.
+#include <complex>
+#include <span>
+
+namespace mrf::bem {
+
+using complex = std::complex<double>;
+
+enum class Layer { single, dipole };
+
+/// A straight panel a -> b (counter-clockwise around its region, so the outward normal
+/// is -i (b - a)/|b - a|) with the density a polynomial interpolating the values at the
+/// q Gauss-Legendre nodes `t` (weights `w`) of [-1, 1]. Product integration in the
+/// Legendre basis: Q_k, the Legendre functions of the second kind, by forward recurrence
+/// close to the panel, by a 64-point rule further out where the recurrence is unstable.
+void segment_weights(complex a, complex b, std::span<const double> t, std::span<const double> w,
+                     Layer layer, complex z, int on_node, std::span<double> pot,
+                     std::span<complex> grad);
+
+/// A circle of centre c and radius R whose density is the trigonometric interpolant of
+/// its values at the n (even) nodes c + R e^{i(theta0 + 2 pi j / n)}; its single layer is
+/// then exactly a finite multipole expansion of order n/2 outside and a finite local
+/// expansion inside.
+/// |u + sqrt(u^2 - 1)| >= 1: the Bernstein ellipse of [-1, 1] through u.
+double bernstein_rho(complex u);
+
+void circle_weights(complex c, double R, double theta0, int n, complex z, int on_node,
+                    std::span<double> pot, std::span<complex> grad);
+
+/// A circular arc of centre c, radius R, from angle th1 to th2 > th1, carrying a constant
+/// single-layer density (the seed's panels, SPEC §2.4): the gradient in closed form
+/// (partial fractions in e^{i theta}), the potential (if `pot` is not null) by adaptive
+/// Gauss quadrature to rounding (its closed form needs dilogarithms). Targets off the arc.
+void arc_weights(complex c, double R, double th1, double th2, complex z, double* pot,
+                 complex& grad);
+
+/// What the FMM sums for nodes `nodes` with quadrature weights `ds` (normals `nu` for the
+/// double layer): each node a point source, coincident points left out.
+void point_weights(std::span<const complex> nodes, std::span<const double> ds,
+                   std::span<const complex> nu, Layer layer, complex z, std::span<double> pot,
+                   std::span<complex> grad);
+
+}  // namespace mrf::bem
+
+namespace mrf::bem {
+
+/// Principal-value gradient of a circle's own single layer at its own nodes, for the
+/// densities `eta` at its n nodes: normal part mean(eta)/2 (K' = mean/2), tangential
+/// part minus half the discrete Hilbert transform (S e^{im theta} = -R/(2|m|) e^{im theta}).
+void circle_self_gradient(double theta0, std::span<const double> eta, std::span<complex> grad);
+
+}  // namespace mrf::bem

@@ -1,0 +1,170 @@
+#include <oneapi/tbb/blocked_range.h>
+#include <oneapi/tbb/parallel_for.h>
+
+#include <algorithm>
+#include <cmath>
+#include <mrfluid/bem/cell_grid.hpp>
+#include <mrfluid/bem/near_field.hpp>
+#include <numbers>
+
+namespace mrf::bem {
+namespace {
+
+// Node count below which a segment's point rule is the seed's midpoint rule, whose
+// error decays only algebraically: its near zone is a fixed number of panel lengths.
+constexpr double midpoint_rho = 8;
+
+double segment_rho_crit(int q, double eps) {
+  // A q-point Gauss rule errs by ~rho^{-2q} for a target on the Bernstein ellipse rho.
+  return q == 1 ? midpoint_rho : std::pow(eps, -1.0 / (2 * q));
+}
+
+struct Zone {
+  complex centre;
+  double reach;
+};
+
+Zone zone(const Element& e, double eps) {
+  if (e.kind == Element::Kind::circle) {
+    // The trapezoidal rule on n nodes errs by ~(R / r)^n outside, (r / R)^n inside.
+    const double delta = e.radius * std::expm1(std::log(1 / eps) / e.count);
+    return {e.c, e.radius + delta};
+  }
+  const double rho = segment_rho_crit(int(e.count), eps);
+  return {0.5 * (e.a + e.b), 0.25 * std::abs(e.b - e.a) * (rho + 1 / rho)};
+}
+
+bool is_near(const Element& e, complex z, double eps) {
+  if (e.kind == Element::Kind::circle) {
+    const double r = std::abs(z - e.c), L = std::log(1 / eps) / e.count;
+    return r < e.radius * std::exp(L) && r > e.radius * std::exp(-L);
+  }
+  const complex u = (z - 0.5 * (e.a + e.b)) / (0.5 * (e.b - e.a));
+  return bernstein_rho(u) < segment_rho_crit(int(e.count), eps);
+}
+
+std::span<const complex> node_span(const std::vector<complex>& v, const Element& e) {
+  return {v.data() + e.begin, e.count};
+}
+
+}  // namespace
+
+NearLists find_near(const BoundaryMesh& mesh, std::span<const complex> targets, double eps,
+                    bool targets_are_nodes) {
+  const std::size_t ne = mesh.elements.size(), nt = targets.size();
+  double cell = 0;
+  for (const auto& e : mesh.elements) cell = std::max(cell, std::min(zone(e, eps).reach, 2.0));
+  const CellGrid grid(targets, cell > 0 ? cell : 1.0);
+  std::vector<std::vector<std::uint32_t>> hits(ne);
+  tbb::parallel_for(std::size_t{0}, ne, [&](std::size_t i) {
+    const Element& e = mesh.elements[i];
+    const Zone zn = zone(e, eps);
+    grid.for_each_within(zn.centre, zn.reach, [&](std::uint32_t t) {
+      const bool own = targets_are_nodes && t >= e.begin && t < e.begin + e.count;
+      if (own || is_near(e, targets[t], eps)) hits[i].push_back(t);
+    });
+    if (targets_are_nodes)  // own nodes are always listed, even if the zone test missed one
+      for (std::uint32_t t = e.begin; t < e.begin + e.count; ++t)
+        if (std::find(hits[i].begin(), hits[i].end(), t) == hits[i].end()) hits[i].push_back(t);
+  });
+  NearLists lists;
+  lists.offset.assign(nt + 1, 0);
+  for (const auto& h : hits)
+    for (auto t : h) ++lists.offset[t + 1];
+  for (std::size_t t = 0; t < nt; ++t) lists.offset[t + 1] += lists.offset[t];
+  lists.element.resize(lists.offset[nt]);
+  std::vector<std::uint32_t> fill(lists.offset.begin(), lists.offset.end() - 1);
+  for (std::size_t i = 0; i < ne; ++i)  // elements ascending within each target
+    for (auto t : hits[i]) lists.element[fill[t]++] = std::uint32_t(i);
+  return lists;
+}
+
+void correction_weights(const BoundaryMesh& mesh, const Element& e, complex z, int on_node,
+                        std::span<double> pot, std::span<complex> grad) {
+  const std::size_t n = e.count;
+  double pw[4096];
+  complex gw[4096];
+  const std::span<double> pp = pot.empty() ? std::span<double>{} : std::span<double>(pw, n);
+  const std::span<complex> gp = grad.empty() ? std::span<complex>{} : std::span<complex>(gw, n);
+  if (e.kind == Element::Kind::circle) {
+    circle_weights(e.c, e.radius, e.theta0, int(n), z, on_node, pot, grad);
+  } else if (e.kind == Element::Kind::arc) {
+    complex g;
+    arc_weights(e.c, e.radius, e.theta0, e.theta1, z, pot.empty() ? nullptr : pot.data(), g);
+    if (!grad.empty()) grad[0] = g;
+  } else {
+    const auto& rule = mesh.rule(e);
+    segment_weights(e.a, e.b, rule.t, rule.w, e.layer, z, on_node, pot, grad);
+  }
+  point_weights(node_span(mesh.z, e), {mesh.ds.data() + e.begin, n}, node_span(mesh.nu, e), e.layer,
+                z, pp, gp);
+  for (std::size_t j = 0; j < pp.size(); ++j) pot[j] -= pw[j];
+  for (std::size_t j = 0; j < gp.size(); ++j) grad[j] -= gw[j];
+}
+
+void NearMatrix::apply(std::span<const double> x, std::span<double> y) const {
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, row.size() - 1, 256), [&](auto r) {
+    for (std::size_t t = r.begin(); t != r.end(); ++t) {
+      double s = 0;
+      for (std::uint32_t k = row[t]; k < row[t + 1]; ++k) {
+        const double* v = values.data() + value_offset[k];
+        const double* xs = x.data() + col_begin[k];
+        for (std::uint32_t j = 0; j < col_count[k]; ++j) s += v[j] * xs[j];
+      }
+      y[t] += s;
+    }
+  });
+}
+
+NearMatrix assemble_near_matrix(const BoundaryMesh& mesh, const NearLists& near) {
+  const std::size_t nt = mesh.size();
+  NearMatrix A;
+  A.row.assign(near.offset.begin(), near.offset.end());
+  const std::size_t entries = near.element.size();
+  A.col_begin.resize(entries), A.col_count.resize(entries), A.value_offset.assign(entries + 1, 0);
+  // On a particle's own circle the normal derivative of a point source at another node is
+  // exactly that of its arc or trapezoidal share, 1/(4 pi R) per unit charge (SPEC
+  // §2.1: K' of a circle is half the mean): the only correction left is the node's own
+  // term, ds/(4 pi R), one column, the row itself.
+  auto own_particle = [&](std::size_t t, const Element& e) {
+    return t < mesh.particle_nodes && e.owner == mesh.owner[t];
+  };
+  for (std::size_t t = 0; t < nt; ++t)
+    for (std::uint32_t k = near.offset[t]; k < near.offset[t + 1]; ++k) {
+      const Element& e = mesh.elements[near.element[k]];
+      const bool contains = t >= e.begin && t < e.begin + e.count;
+      A.col_begin[k] = own_particle(t, e) ? std::uint32_t(t) : e.begin;
+      A.col_count[k] = own_particle(t, e) ? (contains ? 1 : 0) : e.count;
+    }
+  for (std::size_t k = 0; k < entries; ++k)
+    A.value_offset[k + 1] = A.value_offset[k] + A.col_count[k];
+  A.values.resize(A.value_offset[entries]);
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, nt, 64), [&](auto r) {
+    double pot[4096];
+    complex grad[4096];
+    for (std::size_t t = r.begin(); t != r.end(); ++t) {
+      const bool particle = t < mesh.particle_nodes;
+      for (std::uint32_t k = near.offset[t]; k < near.offset[t + 1]; ++k) {
+        const Element& e = mesh.elements[near.element[k]];
+        double* v = A.values.data() + A.value_offset[k];
+        const bool own = t >= e.begin && t < e.begin + e.count;
+        if (own_particle(t, e)) {
+          if (own) v[0] = mesh.ds[t] / (4 * std::numbers::pi * e.radius);
+          continue;
+        }
+        const int on_node = own ? int(t - e.begin) : -1;
+        if (particle) {
+          correction_weights(mesh, e, mesh.z[t], on_node, {}, {grad, e.count});
+          for (std::uint32_t j = 0; j < e.count; ++j)
+            v[j] = (std::conj(mesh.nu[t]) * grad[j]).real();
+        } else {
+          correction_weights(mesh, e, mesh.z[t], on_node, {pot, e.count}, {});
+          std::copy(pot, pot + e.count, v);
+        }
+      }
+    }
+  });
+  return A;
+}
+
+}  // namespace mrf::bem

@@ -1,0 +1,45 @@
+#pragma once
+// The near field (SPEC §2.4): which elements lie so close to a target that the FMM's
+// point-source sum over their nodes is not accurate enough, and the corrections
+// "exact integral minus point sum" for those pairs, assembled once per geometry into a
+// sparse matrix that every GMRES matvec adds to the FMM result.
+#include <cstdint>
+#include <mrfluid/bem/discretization.hpp>
+#include <span>
+#include <vector>
+
+namespace mrf::bem {
+
+/// For each target, the elements near it (CSR, elements ascending).
+struct NearLists {
+  std::vector<std::uint32_t> offset;  ///< size targets + 1
+  std::vector<std::uint32_t> element;
+  std::span<const std::uint32_t> of(std::size_t t) const {
+    return {element.data() + offset[t], element.data() + offset[t + 1]};
+  }
+};
+
+/// Near pairs at quadrature accuracy `eps`. With `targets_are_nodes`, target i is node i
+/// and always lists its own element.
+NearLists find_near(const BoundaryMesh& mesh, std::span<const complex> targets, double eps,
+                    bool targets_are_nodes);
+
+/// Weights (per node of element e) of "exact integral - FMM point sum" at z; `on_node` is
+/// the index within e of a target that is one of e's nodes, or -1.
+void correction_weights(const BoundaryMesh& mesh, const Element& e, complex z, int on_node,
+                        std::span<double> pot, std::span<complex> grad);
+
+/// y[t] += sum over entries of row t of  values . x[col_begin .. col_begin + count).
+struct NearMatrix {
+  std::vector<std::uint32_t> row;  ///< size rows + 1, into the entry arrays
+  std::vector<std::uint32_t> col_begin, col_count;
+  std::vector<std::size_t> value_offset;
+  std::vector<double> values;
+  void apply(std::span<const double> x, std::span<double> y) const;
+};
+
+/// The corrections to the quantity each row of the integral equations needs (SPEC
+/// §2.2): the normal derivative n . grad at particle nodes, the potential at wall nodes.
+NearMatrix assemble_near_matrix(const BoundaryMesh& mesh, const NearLists& near);
+
+}  // namespace mrf::bem

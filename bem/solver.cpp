@@ -1,0 +1,360 @@
+#include <oneapi/tbb/parallel_for.h>
+
+#include <chrono>
+#include <cmath>
+#include <mrfluid/bem/discretization.hpp>
+#include <mrfluid/bem/gmres.hpp>
+#include <mrfluid/bem/near_field.hpp>
+#include <mrfluid/bem/solver.hpp>
+#include <mrfluid/engine/fmm_evaluator.hpp>
+#include <numbers>
+#include <stdexcept>
+
+namespace mrf::bem {
+
+std::string to_string(Discretization d) {
+  return d == Discretization::panel ? "panel" : "fourier";
+}
+
+Discretization parse_discretization(const std::string& name) {
+  if (name == "fourier") return Discretization::fourier;
+  if (name == "panel") return Discretization::panel;
+  throw std::invalid_argument("unknown discretization \"" + name +
+                              "\" (expected \"fourier\" or \"panel\")");
+}
+
+namespace {
+
+using clock = std::chrono::steady_clock;
+double seconds_since(clock::time_point t0) {
+  return std::chrono::duration<double>(clock::now() - t0).count();
+}
+constexpr double inv_2pi = 0.5 / std::numbers::pi;
+
+}  // namespace
+
+struct Solver::Impl {
+  Problem problem;
+  SolverOptions options;
+  std::shared_ptr<engine::Scheduler> scheduler;
+  BoundaryMesh mesh;
+  std::vector<double> x, y;          // node coordinates, for the FMM
+  std::vector<Vec2> nodes, normals;  // the same, for the public accessors
+  std::unique_ptr<FmmEvaluator> fmm;
+  NearLists near;
+  NearMatrix near_matrix;
+  double eps_fmm = 1e-8, eps_near = 1e-10, tolerance = 1e-7;
+  std::vector<double> density;
+  // Workspace of one FMM evaluation.
+  std::vector<double> charge, pot;
+  std::vector<complex> dipole, grad;
+  SolveTimes setup;
+  double matvec_seconds = 0;
+
+  bool has_walls() const { return mesh.size() > mesh.particle_nodes; }
+
+  // FMM strengths of the densities u (SPEC §2.3): a single layer is a charge
+  // ds eta / 2 pi, a double layer a dipole -nu ds xi / 2 pi.
+  void far_field(std::span<const double> u, bool singles = true, bool dipoles = true) {
+    const std::size_t np = mesh.particle_nodes, n = mesh.size();
+    for (std::size_t i = 0; i < np; ++i) charge[i] = inv_2pi * mesh.ds[i] * u[i];
+    for (std::size_t i = np; i < n; ++i) dipole[i] = -inv_2pi * mesh.ds[i] * mesh.nu[i] * u[i];
+    fmm::StrengthsView s;
+    if (np && singles) s.charge = charge;
+    if (has_walls() && dipoles) s.dipole = dipole;
+    fmm->evaluate(s, pot, grad);
+  }
+
+  // The integral operators of SPEC §2.2.
+  void matvec(std::span<const double> u, std::span<double> out) {
+    const auto t0 = clock::now();
+    far_field(u);
+    const std::size_t np = mesh.particle_nodes, n = mesh.size();
+    for (std::size_t t = 0; t < np; ++t) out[t] = (std::conj(mesh.nu[t]) * grad[t]).real();
+    for (std::size_t t = np; t < n; ++t) out[t] = pot[t];
+    near_matrix.apply(u, out);
+    for (std::size_t t = 0; t < np; ++t) out[t] = u[t] - 2 * mesh.contrast[t] * out[t];
+    for (std::size_t t = np; t < n; ++t) out[t] = u[t] + 2 * out[t];
+    matvec_seconds += seconds_since(t0);
+  }
+
+  std::vector<double> rhs() const {
+    std::vector<double> b(mesh.size(), 0.0);
+    const double H0 = problem.H0;
+    if (problem.domain == Domain::free_space) {
+      for (std::size_t t = 0; t < mesh.particle_nodes; ++t)
+        b[t] = -2 * mesh.contrast[t] * H0 * mesh.nu[t].imag();
+    } else {
+      for (std::size_t t = mesh.particle_nodes; t < mesh.size(); ++t)
+        b[t] = 2 * H0 * (problem.Ly - mesh.z[t].imag());
+    }
+    return b;
+  }
+
+  complex applied_gradient() const {
+    return problem.domain == Domain::free_space ? complex(0, -problem.H0) : complex(0, 0);
+  }
+
+  void observables(SolveResult& r);
+};
+
+Solver::Solver(const Problem& problem, SolverOptions options) : impl_(std::make_unique<Impl>()) {
+  validate(problem);
+  if (!(options.accuracy > 0 && options.accuracy < 1))
+    throw std::invalid_argument("solver accuracy must be in (0, 1)");
+  if (options.tolerance < 0 || options.tolerance >= 1)
+    throw std::invalid_argument("solver tolerance must be in (0, 1), or 0 for the default");
+  auto& m = *impl_;
+  m.problem = problem;
+  m.options = options;
+  m.scheduler =
+      options.scheduler ? options.scheduler : std::make_shared<engine::Scheduler>(options.threads);
+  m.tolerance = options.tolerance > 0 ? options.tolerance : 0.1 * options.accuracy;
+  m.eps_fmm = std::clamp(0.1 * std::min(m.tolerance, options.accuracy), 1e-14, 1e-3);
+  m.eps_near = std::clamp(1e-2 * std::min(m.tolerance, options.accuracy), 1e-15, 1e-4);
+  m.scheduler->execute([&] {
+    auto t0 = clock::now();
+    m.mesh = discretize(problem, options);
+    const std::size_t n = m.mesh.size();
+    m.x.resize(n), m.y.resize(n), m.nodes.resize(n), m.normals.resize(n);
+    for (std::size_t i = 0; i < n; ++i) {
+      m.x[i] = m.mesh.z[i].real(), m.y[i] = m.mesh.z[i].imag();
+      m.nodes[i] = {m.x[i], m.y[i]};
+      m.normals[i] = {m.mesh.nu[i].real(), m.mesh.nu[i].imag()};
+    }
+    m.charge.assign(n, 0.0), m.pot.assign(n, 0.0);
+    m.dipole.assign(n, 0.0), m.grad.assign(n, 0.0);
+    m.near = find_near(m.mesh, m.mesh.z, m.eps_near, true);
+    m.setup.discretize = seconds_since(t0);
+    t0 = clock::now();
+    m.fmm = std::make_unique<FmmEvaluator>(m.scheduler, fmm::PointsView{m.x, m.y},
+                                           fmm::PointsView{}, FmmOptions{.eps = m.eps_fmm});
+    m.setup.fmm_setup = seconds_since(t0);
+    t0 = clock::now();
+    m.near_matrix = assemble_near_matrix(m.mesh, m.near);
+    m.setup.near_field = seconds_since(t0);
+  });
+}
+
+Solver::~Solver() = default;
+
+SolveResult Solver::solve(std::span<const double> warm_start) {
+  auto& m = *impl_;
+  SolveResult r;
+  const std::size_t n = m.mesh.size();
+  if (!warm_start.empty() && warm_start.size() != n)
+    throw std::invalid_argument("warm start has " + std::to_string(warm_start.size()) +
+                                " densities, the solver " + std::to_string(n));
+  r.unknowns = n;
+  r.nodes_per_particle = m.mesh.nodes_per_particle;
+  r.error_estimate = m.mesh.error_estimate;
+  r.times = m.setup;
+  m.scheduler->execute([&] {
+    auto t0 = clock::now();
+    m.matvec_seconds = 0;
+    const auto b = m.rhs();
+    m.density.assign(n, 0.0);
+    if (!warm_start.empty()) std::copy(warm_start.begin(), warm_start.end(), m.density.begin());
+    const auto res = gmres([&](auto in, auto out) { m.matvec(in, out); }, {}, b, m.density,
+                           {.tolerance = m.tolerance,
+                            .max_iterations = m.options.max_iterations,
+                            .restart = m.options.restart});
+    r.gmres_iterations = res.iterations;
+    r.residual = res.residual;
+    r.converged = res.converged;
+    r.times.gmres = seconds_since(t0);
+    r.times.matvec = m.matvec_seconds;
+    t0 = clock::now();
+    m.observables(r);
+    r.times.observables = seconds_since(t0);
+  });
+  return r;
+}
+
+void Solver::Impl::observables(SolveResult& r) {
+  const std::size_t M = problem.particles.size(), np = mesh.particle_nodes, n = mesh.size();
+  far_field(density);
+  // Gradients lose a digit or two more than potentials to the point rule near an
+  // element: the observables get a wider near zone than the matvec.
+  const NearLists near_obs = find_near(mesh, mesh.z, eps_near * eps_near, true);
+  std::vector<complex> g_other(np), g_plus(np);
+  const complex g0 = applied_gradient();
+  // Particle nodes: the field of every source but the particle's own (SPEC §3.1), and
+  // the one-sided field on the fluid side for the Maxwell stress.
+  tbb::parallel_for(std::size_t{0}, M, [&](std::size_t k) {
+    const std::size_t b = mesh.particle_begin[k], e = mesh.particle_begin[k + 1];
+    const std::size_t nk = e - b;
+    std::vector<double> pw;
+    std::vector<complex> gw(std::max<std::size_t>(nk, 16)), own(nk, 0.0);
+    const std::span<const complex> own_z(mesh.z.data() + b, nk), own_nu(mesh.nu.data() + b, nk);
+    const std::span<const double> own_ds(mesh.ds.data() + b, nk), own_eta(density.data() + b, nk);
+    // Own principal value gradient at own nodes.
+    const Element& first = mesh.elements[mesh.element_of_node[b]];
+    // Both discretizations put equispaced nodes on the circle (arc midpoints for the
+    // panels), so the own principal-value field is the spectral one of the nodal values.
+    circle_self_gradient(first.kind == Element::Kind::circle ? first.theta0 : std::arg(own_nu[0]),
+                         own_eta, own);
+    for (std::size_t t = b; t < e; ++t) {
+      complex g = grad[t] + g0;
+      // Remove the FMM's point sum of the particle's own nodes ...
+      point_weights(own_z, own_ds, own_nu, Layer::single, mesh.z[t], {}, {gw.data(), nk});
+      for (std::size_t j = 0; j < nk; ++j) g -= gw[j] * density[b + j];
+      // ... and replace the point sums of other near elements by exact integrals.
+      for (auto ei : near_obs.of(t)) {
+        const Element& el = mesh.elements[ei];
+        if (el.owner == int(k)) continue;
+        correction_weights(mesh, el, mesh.z[t], -1, {}, {gw.data(), el.count});
+        for (std::uint32_t j = 0; j < el.count; ++j) g += gw[j] * density[el.begin + j];
+      }
+      g_other[t] = g;
+      g_plus[t] = g + own[t - b] + 0.5 * density[t] * mesh.nu[t];
+    }
+  });
+  // Wall nodes, for the flux form of mu_eff (SPEC §3.2). The double layer's normal
+  // derivative is hypersingular, and its point evaluation degrades next to the graded
+  // corners; Green's identity for D xi, harmonic in Omega0, moves it onto a potential:
+  //   \oint y d(D xi)/dn ds = \oint (D xi)^- n_y ds,  (D xi)^- = xi/2 + K xi,
+  // while the particles' single layers keep their (smooth) normal derivative.
+  std::vector<double> wall_flux(n, 0.0);
+  if (has_walls()) {
+    std::vector<double> pot_D(n);
+    std::vector<complex> grad_S(n);
+    far_field(density, true, false);
+    std::copy(grad.begin(), grad.end(), grad_S.begin());
+    far_field(density, false, true);
+    std::copy(pot.begin(), pot.end(), pot_D.begin());
+    far_field(density);  // leave the workspace holding the full field
+    tbb::parallel_for(np, n, [&](std::size_t t) {
+      complex gS = grad_S[t];
+      double KD = pot_D[t];
+      std::vector<double> pw(16);
+      std::vector<complex> gw(16);
+      for (auto ei : near_obs.of(t)) {
+        const Element& el = mesh.elements[ei];
+        if (gw.size() < el.count) gw.resize(el.count), pw.resize(el.count);
+        const int on = t >= el.begin && t < el.begin + el.count ? int(t - el.begin) : -1;
+        const bool single = el.layer == Layer::single;
+        correction_weights(mesh, el, mesh.z[t], on,
+                           single ? std::span<double>{} : std::span(pw.data(), el.count),
+                           single ? std::span(gw.data(), el.count) : std::span<complex>{});
+        for (std::uint32_t j = 0; j < el.count; ++j) {
+          if (single)
+            gS += gw[j] * density[el.begin + j];
+          else
+            KD += pw[j] * density[el.begin + j];
+        }
+      }
+      const double yt = mesh.z[t].imag(), ny = mesh.nu[t].imag();
+      wall_flux[t] = yt * (std::conj(mesh.nu[t]) * gS).real() + ny * (0.5 * density[t] + KD);
+    });
+  }
+
+  r.forces.assign(M, {0, 0}), r.forces_stress.assign(M, {0, 0}), r.dipoles.assign(M, {0, 0});
+  double my_sum = 0;
+  for (std::size_t k = 0; k < M; ++k) {
+    const complex X(problem.particles[k].x, problem.particles[k].y);
+    complex F = 0, Fs = 0, m = 0;
+    for (std::size_t t = mesh.particle_begin[k]; t < mesh.particle_begin[k + 1]; ++t) {
+      const double w = mesh.ds[t], eta = density[t];
+      F += w * eta * g_other[t];
+      const complex H = -g_plus[t], nu = mesh.nu[t];
+      const double Hn = (std::conj(nu) * H).real();
+      Fs += w * (Hn * H - 0.5 * std::norm(H) * nu);  // T n, SPEC §3.1
+      m += w * eta * (mesh.z[t] - X);
+    }
+    r.forces[k] = {F.real(), F.imag()};
+    r.forces_stress[k] = {Fs.real(), Fs.imag()};
+    r.dipoles[k] = {m.real(), m.imag()};
+    my_sum += m.imag();
+  }
+  if (problem.domain == Domain::box) {
+    const double scale = 1 / (problem.H0 * problem.area());
+    r.mu_eff = 1 - my_sum * scale;  // SPEC §3.2, the dipole identity
+    double flux = 0;
+    for (std::size_t t = np; t < n; ++t) flux += mesh.ds[t] * wall_flux[t];
+    r.mu_eff_flux = -flux * scale;
+  }
+}
+
+Solver::Field Solver::field(std::span<const Vec2> points) const {
+  const auto& m = *impl_;
+  if (m.density.size() != m.mesh.size()) throw std::logic_error("Solver::field before solve()");
+  Field f;
+  const std::size_t np = points.size();
+  f.potential.assign(np, 0.0), f.H.assign(np, {0, 0});
+  if (np == 0) return f;
+  m.scheduler->execute([&] {
+    std::vector<double> px(np), py(np);
+    std::vector<complex> pz(np);
+    for (std::size_t i = 0; i < np; ++i)
+      px[i] = points[i][0], py[i] = points[i][1], pz[i] = {px[i], py[i]};
+    FmmEvaluator eval(m.scheduler, {m.x, m.y}, {px, py}, FmmOptions{.eps = m.eps_fmm});
+    const std::size_t npn = m.mesh.particle_nodes, n = m.mesh.size();
+    std::vector<double> charge(n, 0.0), pot(np);
+    std::vector<complex> dipole(n, 0.0), grad(np);
+    for (std::size_t i = 0; i < npn; ++i) charge[i] = inv_2pi * m.mesh.ds[i] * m.density[i];
+    for (std::size_t i = npn; i < n; ++i)
+      dipole[i] = -inv_2pi * m.mesh.ds[i] * m.mesh.nu[i] * m.density[i];
+    fmm::StrengthsView s;
+    if (npn) s.charge = charge;
+    if (m.has_walls()) s.dipole = dipole;
+    eval.evaluate(s, pot, grad);
+    const NearLists near = find_near(m.mesh, pz, m.eps_near, false);
+    const complex g0 = m.applied_gradient();
+    tbb::parallel_for(std::size_t{0}, np, [&](std::size_t i) {
+      std::vector<double> pw(16);
+      std::vector<complex> gw(16);
+      double u = pot[i];
+      complex g = grad[i];
+      for (auto ei : near.of(i)) {
+        const Element& el = m.mesh.elements[ei];
+        if (pw.size() < el.count) pw.resize(el.count), gw.resize(el.count);
+        correction_weights(m.mesh, el, pz[i], -1, {pw.data(), el.count}, {gw.data(), el.count});
+        for (std::uint32_t j = 0; j < el.count; ++j) {
+          u += pw[j] * m.density[el.begin + j];
+          g += gw[j] * m.density[el.begin + j];
+        }
+      }
+      if (m.problem.domain == Domain::free_space) u -= m.problem.H0 * py[i];
+      g += g0;
+      f.potential[i] = u;
+      f.H[i] = {-g.real(), -g.imag()};
+    });
+  });
+  return f;
+}
+
+std::span<const double> Solver::densities() const {
+  return impl_->density;
+}
+std::span<const Vec2> Solver::nodes() const {
+  return impl_->nodes;
+}
+std::span<const Vec2> Solver::normals() const {
+  return impl_->normals;
+}
+std::span<const double> Solver::weights() const {
+  return impl_->mesh.ds;
+}
+std::span<const int> Solver::owner() const {
+  return impl_->mesh.owner;
+}
+std::size_t Solver::particle_begin(std::size_t k) const {
+  return impl_->mesh.particle_begin.at(k);
+}
+std::size_t Solver::particle_end(std::size_t k) const {
+  return impl_->mesh.particle_begin.at(k + 1);
+}
+const Problem& Solver::problem() const {
+  return impl_->problem;
+}
+const SolverOptions& Solver::options() const {
+  return impl_->options;
+}
+
+SolveResult solve(const Problem& problem, SolverOptions options) {
+  Solver s(problem, std::move(options));
+  return s.solve();
+}
+
+}  // namespace mrf::bem

@@ -1,0 +1,127 @@
+#pragma once
+// The boundary-integral solve of one instant (SPEC §2-3): given the particles, find the
+// single-layer densities eta_k on the particles and the double-layer density xi on the
+// container walls with matrix-free GMRES, each matvec one FMM evaluation plus exact
+// near-field corrections; then the forces (two formulas), induced dipoles and mu_eff
+// (two formulas), and phi and H anywhere.
+//
+//   mrf::bem::Problem p{.domain = mrf::bem::Domain::free_space, .particles = {{0, 0}}};
+//   mrf::bem::Solver solver(p, {.accuracy = 1e-8});
+//   auto result = solver.solve();
+//   // result.forces[k], result.dipoles[k], solver.field(points) ...
+#include <array>
+#include <memory>
+#include <mrfluid/bem/problem.hpp>
+#include <mrfluid/engine/scheduler.hpp>
+#include <optional>
+#include <span>
+#include <string>
+#include <vector>
+
+namespace mrf::bem {
+
+enum class Discretization {
+  /// High order: trapezoidal (Fourier) nodes on each circle, resolution per particle
+  /// from its gap; 16-point Gauss-Legendre panels on the walls, graded at the corners.
+  fourier,
+  /// The seed's: straight panels with constant density, midpoint collocation, exact
+  /// panel integrals in the near field (SPEC §2.4).
+  panel,
+};
+
+/// "fourier" / "panel"; parse throws std::invalid_argument on anything else.
+std::string to_string(Discretization d);
+Discretization parse_discretization(const std::string& name);
+
+struct SolverOptions {
+  Discretization discretization = Discretization::fourier;
+  /// Fixed nodes (or panels) per particle; 0: chosen per particle from `accuracy`
+  /// (fourier) or 64 (panel).
+  int nodes_per_particle = 0;
+  /// Target relative accuracy of the forces; sets resolution, FMM accuracy and, when
+  /// `tolerance` is 0, the GMRES tolerance.
+  double accuracy = 1e-6;
+  /// GMRES relative residual; 0: accuracy / 10.
+  double tolerance = 0;
+  int max_iterations = 1000;
+  int restart = 200;
+  /// Worker threads; 0: all cores. Ignored when `scheduler` is given.
+  int threads = 0;
+  std::shared_ptr<engine::Scheduler> scheduler = nullptr;
+};
+
+using Vec2 = std::array<double, 2>;
+
+/// Seconds spent in the stages of one solve.
+struct SolveTimes {
+  double discretize = 0;   ///< nodes, panels, neighbour search
+  double fmm_setup = 0;    ///< tree, interaction lists, task graph
+  double near_field = 0;   ///< assembly of the exact near-field corrections
+  double gmres = 0;        ///< the iteration, matvecs included
+  double matvec = 0;       ///< of which: FMM evaluations and near-field products
+  double observables = 0;  ///< forces, dipoles, mu_eff
+  double total() const { return discretize + fmm_setup + near_field + gmres + observables; }
+};
+
+struct SolveResult {
+  std::size_t unknowns = 0;
+  int gmres_iterations = 0;
+  double residual = 0;  ///< final relative residual ||b - Ax|| / ||b||
+  bool converged = false;
+  /// SPEC §3.2: from the induced dipoles, and from the flux through the walls. Box only.
+  std::optional<double> mu_eff, mu_eff_flux;
+  std::vector<Vec2> forces;         ///< SPEC §3.1 charge formula, per particle
+  std::vector<Vec2> forces_stress;  ///< SPEC §3.1 Maxwell stress on the fluid side
+  std::vector<Vec2> dipoles;        ///< m_k = \oint (q - X_k) eta_k ds
+  std::vector<int> nodes_per_particle;
+  /// A priori estimate of the relative discretization error of the forces (fourier:
+  /// from the decay rate of the densities set by each particle's gap).
+  double error_estimate = 0;
+  SolveTimes times;
+};
+
+class Solver {
+ public:
+  /// Validates the problem, discretizes it and builds the FMM plan and the near-field
+  /// corrections. Throws std::invalid_argument (see validate()).
+  Solver(const Problem& problem, SolverOptions options = {});
+  ~Solver();
+  Solver(const Solver&) = delete;
+  Solver& operator=(const Solver&) = delete;
+
+  /// Solves; `warm_start`, if given, holds densities of a previous solve (one per unknown,
+  /// in the order of densities()) to start GMRES from.
+  SolveResult solve(std::span<const double> warm_start = {});
+
+  /// phi and H = -grad phi at arbitrary points (inside particles too), after solve().
+  struct Field {
+    std::vector<double> potential;
+    std::vector<Vec2> H;
+  };
+  Field field(std::span<const Vec2> points) const;
+
+  /// The unknowns after solve(): eta at every particle node, then xi at every wall node.
+  std::span<const double> densities() const;
+  /// Node positions, outward normals (unit) and quadrature weights, in unknown order;
+  /// owner() is the particle index of a node, or -1 for a wall node.
+  std::span<const Vec2> nodes() const;
+  std::span<const Vec2> normals() const;
+  std::span<const double> weights() const;
+  std::span<const int> owner() const;
+  /// The first unknown of particle k, and one past its last.
+  std::size_t particle_begin(std::size_t k) const;
+  std::size_t particle_end(std::size_t k) const;
+
+  const Problem& problem() const;
+  const SolverOptions& options() const;
+
+  struct Impl;
+
+ private:
+  std::unique_ptr<Impl> impl_;
+};
+
+/// One-shot convenience.
+SolveResult solve(const Problem& problem, SolverOptions options = {});
+
+}  // namespace mrf::bem

@@ -1,0 +1,151 @@
+// The exact element integrals of bem/layer_weights against brute-force quadrature of
+// the same interpolated densities with thousands of nodes, at targets from far to a
+// hundredth of a radius (or panel length) off the boundary, on both sides.
+#include <doctest/doctest.h>
+
+#include <cmath>
+#include <mrfluid/bem/gauss_legendre.hpp>
+#include <mrfluid/bem/layer_weights.hpp>
+#include <numbers>
+#include <vector>
+
+using namespace mrf::bem;
+using std::numbers::pi;
+
+namespace {
+
+// Trigonometric interpolant of the nodal values e_j on n nodes, at angle th.
+double trig_interp(int n, int j, double th) {
+  double s = 1.0 / n;
+  for (int m = 1; m <= n / 2; ++m)
+    s += (m == n / 2 ? 1.0 : 2.0) / n * std::cos(m * (th - 2 * pi * j / n));
+  return s;
+}
+
+// Lagrange basis at the Gauss nodes t, node j, at s.
+double lagrange(const std::vector<double>& t, int j, double s) {
+  double v = 1;
+  for (std::size_t i = 0; i < t.size(); ++i)
+    if (int(i) != j) v *= (s - t[i]) / (t[j] - t[i]);
+  return v;
+}
+
+struct Ref {
+  double pot;
+  complex grad;
+};
+
+// Direct sum of point sources with brute-force weights.
+Ref brute(const std::vector<complex>& q, const std::vector<double>& wq,
+          const std::vector<complex>& nu, const std::vector<double>& rho, Layer layer, complex z) {
+  Ref r{0, 0};
+  for (std::size_t i = 0; i < q.size(); ++i) {
+    const complex d = z - q[i];
+    const double s = wq[i] * rho[i] / (2 * pi);
+    if (layer == Layer::single) {
+      r.pot += s * std::log(std::abs(d));
+      r.grad += std::conj(s / d);
+    } else {
+      r.pot += -s * (nu[i] / d).real();
+      r.grad += std::conj(s * nu[i] / (d * d));
+    }
+  }
+  return r;
+}
+
+}  // namespace
+
+TEST_CASE("circle_weights: exact multipole and local expansions of the interpolant") {
+  const complex c(0.3, -0.7);
+  const double R = 1.3;
+  const int n = 24, N = 40000;
+  std::vector<complex> q(N), nu(N);
+  std::vector<double> wq(N, 2 * pi * R / N);
+  for (int i = 0; i < N; ++i) nu[i] = std::polar(1.0, 2 * pi * i / N), q[i] = c + R * nu[i];
+  for (double r : {5.0, 1.5, 1.05, 1.01, 0.99, 0.9, 0.3, 0.0}) {
+    const complex z = c + r * R * std::polar(1.0, 0.37);
+    std::vector<double> pot(n);
+    std::vector<complex> grad(n);
+    circle_weights(c, R, 0.0, n, z, -1, pot, grad);
+    for (int j : {0, 5, 12}) {
+      std::vector<double> rho(N);
+      for (int i = 0; i < N; ++i) rho[i] = trig_interp(n, j, 2 * pi * i / N);
+      const Ref ref = brute(q, wq, nu, rho, Layer::single, z);
+      CAPTURE(r);
+      CAPTURE(j);
+      CHECK(pot[j] == doctest::Approx(ref.pot).epsilon(1e-10).scale(1));
+      CHECK(std::abs(grad[j] - ref.grad) < 1e-9);
+    }
+  }
+}
+
+TEST_CASE("circle_weights on a node: principal value, and the self gradient formula") {
+  const int n = 16;
+  const double R = 0.8;
+  std::vector<double> eta(n);
+  for (int j = 0; j < n; ++j)
+    eta[j] = std::cos(3 * 2 * pi * j / n) + 0.4 * std::sin(2 * pi * j / n);
+  std::vector<complex> self(n);
+  circle_self_gradient(0.0, eta, self);
+  for (int t = 0; t < n; ++t) {
+    std::vector<double> pot(n);
+    std::vector<complex> grad(n);
+    const complex z = R * std::polar(1.0, 2 * pi * t / n);
+    circle_weights(0.0, R, 0.0, n, z, t, pot, grad);
+    complex g = 0;
+    for (int j = 0; j < n; ++j) g += grad[j] * eta[j];
+    CHECK(std::abs(g - self[t]) < 1e-12);
+    // Principal value = average of the two one-sided limits (approached along the normal).
+    const complex nu = std::polar(1.0, 2 * pi * t / n);
+    complex gi = 0, go = 0;
+    std::vector<double> p2(n);
+    std::vector<complex> g2(n);
+    circle_weights(0.0, R, 0.0, n, z * (1 + 1e-9), -1, p2, g2);
+    for (int j = 0; j < n; ++j) go += g2[j] * eta[j];
+    circle_weights(0.0, R, 0.0, n, z * (1 - 1e-9), -1, p2, g2);
+    for (int j = 0; j < n; ++j) gi += g2[j] * eta[j];
+    CHECK(std::abs(0.5 * (gi + go) - g) < 1e-6);
+    // The jump of the normal derivative is the density (SPEC §2.1).
+    CHECK(((go - gi) * std::conj(nu)).real() == doctest::Approx(eta[t]).epsilon(1e-6));
+  }
+}
+
+TEST_CASE("segment_weights: product integration against brute force, both layers") {
+  const complex a(0.2, 0.1), b(1.1, 0.5);
+  for (int q : {1, 4, 16}) {
+    const auto rule = gauss_legendre(q);
+    const auto fine = gauss_legendre(40);
+    const int pieces = 400;
+    std::vector<complex> pts, nus;
+    std::vector<double> ws, ss;
+    const complex nu = complex(0, -1) * (b - a) / std::abs(b - a);
+    for (int p = 0; p < pieces; ++p)
+      for (int i = 0; i < 40; ++i) {
+        const double s = -1 + (2.0 * p + 1 + fine.t[i]) / pieces;
+        pts.push_back(0.5 * (a + b) + 0.5 * (b - a) * s);
+        ws.push_back(fine.w[i] / pieces * 0.5 * std::abs(b - a));
+        nus.push_back(nu);
+        ss.push_back(s);
+      }
+    const complex h = 0.5 * (b - a), mid = 0.5 * (a + b);
+    for (complex u : {complex(0.3, 2.0), complex(0.2, 0.05), complex(-0.7, -0.02),
+                      complex(1.3, 0.1), complex(3.0, -1.0)}) {
+      const complex z = mid + h * u;
+      std::vector<double> pot(q);
+      std::vector<complex> grad(q);
+      for (Layer layer : {Layer::single, Layer::dipole}) {
+        segment_weights(a, b, rule.t, rule.w, layer, z, -1, pot, grad);
+        for (int j = 0; j < q; ++j) {
+          std::vector<double> rho(ss.size());
+          for (std::size_t i = 0; i < ss.size(); ++i) rho[i] = lagrange(rule.t, j, ss[i]);
+          const Ref ref = brute(pts, ws, nus, rho, layer, z);
+          CAPTURE(q);
+          CAPTURE(u);
+          CAPTURE(j);
+          CHECK(std::abs(pot[j] - ref.pot) < 1e-10);
+          CHECK(std::abs(grad[j] - ref.grad) < 1e-8);
+        }
+      }
+    }
+  }
+}
