@@ -15,13 +15,16 @@ int round_up(int n, int multiple) {
   return (n + multiple - 1) / multiple * multiple;
 }
 
-// Trapezoidal nodes for a particle: the density's modes decay like rho^m, so n/2 modes
-// leave an error ~rho^{n/2}; ask for a tenth of the accuracy.
+// Trapezoidal nodes for a particle. The density's modes decay like rho^m; the forces,
+// bilinear in the densities, converge like C rho^n with n the node count. C ~ 300 was
+// measured for two disks at mu_r = 2000 (tests/bem/test_two_disks.cpp); 1000 is used.
+constexpr double fourier_constant = 1000;
+
 int fourier_nodes(double gap, double accuracy) {
   const double rho = fourier_decay(gap);
   if (!(rho > 0)) return 16;
-  const double modes = std::log(0.1 * accuracy) / std::log(rho);
-  return std::clamp(round_up(int(std::ceil(2 * modes)), 8), 16, 4096);
+  const double n = std::log(accuracy / fourier_constant) / std::log(rho);
+  return std::clamp(round_up(int(std::ceil(n)), 8), 16, 4096);
 }
 
 struct Side {
@@ -117,7 +120,7 @@ BoundaryMesh discretize(const Problem& problem, const SolverOptions& options) {
     n = std::max(n, 8);
     mesh.nodes_per_particle.push_back(n);
     const double rho = fourier_decay(gap);
-    err = std::max(err, panel ? std::pow(2 * pi / n, 2) : std::pow(rho, n / 2));
+    err = std::max(err, panel ? std::pow(2 * pi / n, 2) : fourier_constant * std::pow(rho, n));
     if (panel) {
       h_panel = std::min(h_panel, 2 * pi * p.radius / n);
       for (int j = 0; j < n; ++j) {

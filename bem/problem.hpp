@@ -23,7 +23,7 @@ struct Problem {
   Domain domain = Domain::box;
   double Lx = 0, Ly = 0;  ///< container [0, Lx] x [0, Ly]; box only
   double H0 = 1;          ///< applied field along +y
-  std::vector<Particle> particles;
+  std::vector<Particle> particles = {};
 
   /// Container area |Omega0| (box only).
   double area() const { return Lx * Ly; }

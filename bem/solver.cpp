@@ -203,6 +203,7 @@ void Solver::Impl::observables(SolveResult& r) {
       for (auto ei : near_obs.of(t)) {
         const Element& el = mesh.elements[ei];
         if (el.owner == int(k)) continue;
+        if (gw.size() < el.count) gw.resize(el.count);
         correction_weights(mesh, el, mesh.z[t], -1, {}, {gw.data(), el.count});
         for (std::uint32_t j = 0; j < el.count; ++j) g += gw[j] * density[el.begin + j];
       }

@@ -1,0 +1,125 @@
+// Particles in the seed's container with phi = H0 (Ly - y) on the walls (SPEC §1, §3.2):
+// mu_eff by both formulas, symmetry, virtual work in the box, the dilute limit, and a
+// square array approaching the Rayleigh-method value for infinite arrays.
+#include <doctest/doctest.h>
+
+#include <cmath>
+#include <mrfluid/bem/solver.hpp>
+#include <numbers>
+
+using namespace mrf::bem;
+using std::numbers::pi;
+
+TEST_CASE("empty box: mu_eff = 1 exactly, the wall flux to the accuracy asked") {
+  for (double acc : {1e-4, 1e-8}) {
+    const Problem p{.domain = Domain::box, .Lx = 20, .Ly = 10, .H0 = 2};
+    const auto r = Solver(p, {.accuracy = acc, .threads = 2}).solve();
+    CHECK(*r.mu_eff == 1.0);
+    CHECK(*r.mu_eff_flux == doctest::Approx(1.0).epsilon(acc));
+  }
+}
+
+TEST_CASE("a centred disk feels no force; the two mu_eff formulas agree") {
+  const Problem p{.domain = Domain::box,
+                  .Lx = 12,
+                  .Ly = 8,
+                  .H0 = 1,
+                  .particles = {{.x = 6, .y = 4, .radius = 1, .mu_r = 2000}}};
+  const auto r = Solver(p, {.accuracy = 1e-8, .threads = 2}).solve();
+  for (int c = 0; c < 2; ++c) CHECK(std::abs(r.forces[0][c]) < 1e-8);
+  CHECK(*r.mu_eff > 1.05);
+  CHECK(*r.mu_eff_flux == doctest::Approx(*r.mu_eff).epsilon(1e-7));
+  // The seed's panels break the up-down symmetry at O(h^2): midpoint panels on the walls
+  // represent the constant part of the wall data only to second order.
+  double last = 0;
+  for (int n : {64, 128, 256}) {
+    const auto q = Solver(p, {.discretization = Discretization::panel,
+                              .nodes_per_particle = n,
+                              .accuracy = 1e-8,
+                              .threads = 2})
+                       .solve();
+    CAPTURE(n);
+    CHECK(std::abs(q.forces[0][0]) < 1e-8);
+    if (last > 0) CHECK(last / std::abs(q.forces[0][1]) > 3.5);  // order >= 1.8
+    CHECK(*q.mu_eff_flux == doctest::Approx(*q.mu_eff).epsilon(1e-5));
+    CHECK(*q.mu_eff == doctest::Approx(*r.mu_eff).epsilon(2e-5));
+    last = std::abs(q.forces[0][1]);
+  }
+}
+
+TEST_CASE("box virtual work: F = 1/2 H0^2 |Omega0| d mu_eff / dX (SPEC §3.3)") {
+  const Problem p{.domain = Domain::box,
+                  .Lx = 10,
+                  .Ly = 8,
+                  .H0 = 1,
+                  .particles = {{.x = 4.0, .y = 3.0, .radius = 1, .mu_r = 50},
+                                {.x = 4.6, .y = 5.2, .radius = 1, .mu_r = 50},
+                                {.x = 7.5, .y = 1.3, .radius = 1, .mu_r = 50}}};
+  const SolverOptions opt{.accuracy = 1e-9, .threads = 2};
+  const auto r = Solver(p, opt).solve();
+  const double h = 2e-3;
+  for (int k : {1, 2})
+    for (int c = 0; c < 2; ++c) {
+      auto mu = [&](double d) {
+        auto q = p;
+        (c ? q.particles[k].y : q.particles[k].x) += d;
+        return *Solver(q, opt).solve().mu_eff;
+      };
+      const double F = 0.5 * p.area() * (mu(h) - mu(-h)) / (2 * h);
+      CAPTURE(k);
+      CAPTURE(c);
+      CHECK(r.forces[k][c] == doctest::Approx(F).epsilon(1e-5).scale(1.0));
+      CHECK(r.forces_stress[k][c] == doctest::Approx(r.forces[k][c]).epsilon(1e-8).scale(1.0));
+    }
+}
+
+TEST_CASE("dilute limit: one disk in a growing box approaches Maxwell Garnett") {
+  double last = 1;
+  for (double L : {20.0, 40.0, 80.0}) {
+    const Problem p{.domain = Domain::box,
+                    .Lx = L,
+                    .Ly = L,
+                    .H0 = 1,
+                    .particles = {{.x = L / 2, .y = L / 2, .radius = 1, .mu_r = 2000}}};
+    const auto r = Solver(p, {.accuracy = 1e-8, .threads = 2}).solve();
+    const double lambda = p.particles[0].contrast(), a = pi / (L * L);
+    const double mg = (1 + lambda * a) / (1 - lambda * a);
+    // The induced dipole tends to the free-space -2 lambda pi R^2 H0 as the walls recede.
+    const double rel = std::abs(*r.mu_eff - mg) / (mg - 1);
+    CAPTURE(L);
+    CHECK(rel < last);
+    CHECK(rel < 20 / (L * L) * 4);  // walls at distance L/2: image corrections ~ (R / (L/2))^2
+    CHECK(*r.mu_eff_flux == doctest::Approx(*r.mu_eff).epsilon(1e-7));
+    last = rel;
+  }
+}
+
+TEST_CASE("square arrays approach the Rayleigh-method value as the columns grow") {
+  // Perrins, McKenzie & McPhedran (1979), square array of cylinders, area fraction f:
+  // eps = 1 - 2f / (T + f - 0.305827 f^4 T / (T^2 - 1.402958 f^8) - 0.013362 f^8),
+  // T = (1 + mu_r) / (1 - mu_r) = -1/lambda. Dirichlet side walls are not the periodic
+  // cell's Neumann ones: the box value converges to it from one side, as 1/columns.
+  const double mu_r = 10, lambda = (mu_r - 1) / (mu_r + 1), f = 0.3;
+  const double T = -1 / lambda;
+  const double rayleigh =
+      1 - 2 * f /
+              (T + f - 0.305827 * std::pow(f, 4) * T / (T * T - 1.402958 * std::pow(f, 8)) -
+               0.013362 * std::pow(f, 8));
+  const double s = std::sqrt(pi / f);  // cell side for unit radius
+  double last_gap = 1e9;
+  for (int n : {2, 4, 8}) {
+    Problem p{.domain = Domain::box, .Lx = n * s, .Ly = n * s, .H0 = 1};
+    for (int i = 0; i < n; ++i)
+      for (int j = 0; j < n; ++j)
+        p.particles.push_back({.x = (i + 0.5) * s, .y = (j + 0.5) * s, .radius = 1, .mu_r = mu_r});
+    const auto r = Solver(p, {.accuracy = 1e-6, .threads = 2}).solve();
+    const double gap = *r.mu_eff - rayleigh;
+    CAPTURE(n);
+    CAPTURE(*r.mu_eff);
+    CAPTURE(rayleigh);
+    CHECK(std::abs(gap) < last_gap);
+    CHECK(*r.mu_eff_flux == doctest::Approx(*r.mu_eff).epsilon(1e-5));
+    if (n == 8) CHECK(std::abs(gap) / (rayleigh - 1) < 0.1);
+    last_gap = std::abs(gap);
+  }
+}

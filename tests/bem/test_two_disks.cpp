@@ -1,0 +1,133 @@
+// Two disks along and across the field, free space (SPEC §3.1, §3.3): signs, the two
+// force formulas against each other, virtual work, and the convergence of both
+// discretizations measured from successive refinements.
+#include <doctest/doctest.h>
+
+#include <cmath>
+#include <mrfluid/bem/discretization.hpp>
+#include <mrfluid/bem/solver.hpp>
+#include <vector>
+
+using namespace mrf::bem;
+
+namespace {
+
+Problem pair(double gap, double mu_r, bool along) {
+  Particle a{.x = 0.1, .y = -0.2, .radius = 1, .mu_r = mu_r}, b = a;
+  (along ? b.y : b.x) += 2 + gap;
+  return {.domain = Domain::free_space, .H0 = 1, .particles = {a, b}};
+}
+
+double force_on_second(const Problem& p, Discretization d, int n, bool along, double acc = 1e-12) {
+  Solver s(p, {.discretization = d, .nodes_per_particle = n, .accuracy = acc, .threads = 2});
+  const auto r = s.solve();
+  REQUIRE(r.converged);
+  return r.forces[1][along ? 1 : 0];
+}
+
+}  // namespace
+
+TEST_CASE("two disks: attraction along the field, repulsion across; formulas agree") {
+  for (double mu_r : {10.0, 2000.0})
+    for (double gap : {1.0, 0.1, 0.04, 0.01})
+      for (bool along : {true, false}) {
+        CAPTURE(mu_r);
+        CAPTURE(gap);
+        CAPTURE(along);
+        const auto p = pair(gap, mu_r, along);
+        Solver s(p, {.accuracy = 1e-8, .threads = 2});
+        const auto r = s.solve();
+        REQUIRE(r.converged);
+        const int c = along ? 1 : 0;
+        // Second disk sits at +y (along) or +x (across) of the first.
+        if (along)
+          CHECK(r.forces[1][c] < 0);
+        else
+          CHECK(r.forces[1][c] > 0);
+        for (int k = 0; k < 2; ++k)
+          for (int i = 0; i < 2; ++i)
+            CHECK(r.forces_stress[k][i] ==
+                  doctest::Approx(r.forces[k][i]).epsilon(1e-6).scale(std::abs(r.forces[1][c])));
+        // Newton's third law and zero-mean densities.
+        CHECK(r.forces[0][c] == doctest::Approx(-r.forces[1][c]).epsilon(1e-7));
+        for (int k = 0; k < 2; ++k) {
+          double q = 0, scale = 0;
+          for (auto i = s.particle_begin(k); i < s.particle_end(k); ++i)
+            q += s.weights()[i] * s.densities()[i],
+                scale += s.weights()[i] * std::abs(s.densities()[i]);
+          CHECK(std::abs(q) < 1e-8 * scale);
+        }
+        CHECK(r.error_estimate < 1e-8);
+      }
+}
+
+TEST_CASE("two disks at 4% gap, mu_r = 2000: the auto resolution meets its accuracy") {
+  for (bool along : {true, false}) {
+    const auto p = pair(0.04, 2000, along);
+    const double ref = force_on_second(p, Discretization::fourier, 320, along, 1e-13);
+    for (double acc : {1e-4, 1e-6, 1e-8}) {
+      Solver s(p, {.accuracy = acc, .threads = 2});
+      const auto r = s.solve();
+      CAPTURE(acc);
+      CAPTURE(r.nodes_per_particle[0]);
+      CHECK(std::abs(r.forces[1][along ? 1 : 0] - ref) < acc * std::abs(ref));
+      if (acc == 1e-6) CHECK(r.nodes_per_particle[0] <= 128);  // the goal
+    }
+  }
+}
+
+TEST_CASE("fourier converges exponentially, the seed's panels at least as O(N^-2)") {
+  for (double gap : {0.1, 0.04}) {
+    const auto p = pair(gap, 2000, true);
+    const double ref = force_on_second(p, Discretization::fourier, 384, true, 1e-13);
+    // Fourier: each 16 more nodes cut the error by at least the predicted rho^16 / 2
+    // (rho from the bipolar foci), until rounding.
+    const double rho = fourier_decay(gap);
+    std::vector<double> err;
+    for (int n = 32; n <= 160; n += 16)
+      err.push_back(std::abs(force_on_second(p, Discretization::fourier, n, true) - ref));
+    CAPTURE(gap);
+    int checked = 0;
+    for (std::size_t i = 1; i < err.size(); ++i)
+      if (err[i - 1] > 1e-10 * std::abs(ref)) {
+        CAPTURE(i);
+        CHECK(err[i] < 2 * std::pow(rho, 16) * err[i - 1] + 1e-12 * std::abs(ref));
+        ++checked;
+      }
+    CHECK(checked >= 3);
+    // Panels: the order measured between successive doublings, in the asymptotic range.
+    std::vector<double> perr;
+    for (int n : {512, 1024, 2048})
+      perr.push_back(std::abs(force_on_second(p, Discretization::panel, n, true) - ref));
+    for (std::size_t i = 1; i < perr.size(); ++i) {
+      if (perr[i - 1] < 1e-11 * std::abs(ref)) break;  // converged to rounding
+      const double order = std::log2(perr[i - 1] / std::max(perr[i], 1e-300));
+      CAPTURE(order);
+      CHECK(order >= 2);
+    }
+  }
+}
+
+TEST_CASE("virtual work: the force is the derivative of the co-energy (SPEC §3.3)") {
+  // Free space: F_k = -1/2 mu0 H0 d(sum_j m_jy)/dX_k, by central differences.
+  for (bool along : {true, false}) {
+    const auto p = pair(0.3, 100, along);
+    const SolverOptions opt{.accuracy = 1e-11, .threads = 2};
+    const auto r = Solver(p, opt).solve();
+    const double h = 1e-3;
+    for (int c = 0; c < 2; ++c) {
+      auto shifted = [&](double d) {
+        auto q = p;
+        (c ? q.particles[1].y : q.particles[1].x) += d;
+        const auto rq = Solver(q, opt).solve();
+        return rq.dipoles[0][1] + rq.dipoles[1][1];
+      };
+      const double dm = (shifted(h) - shifted(-h)) / (2 * h);
+      const double Fvw = -0.5 * dm;
+      CAPTURE(along);
+      CAPTURE(c);
+      CHECK(r.forces[1][c] ==
+            doctest::Approx(Fvw).epsilon(1e-5).scale(std::abs(r.forces[1][along ? 1 : 0])));
+    }
+  }
+}
