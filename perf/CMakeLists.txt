@@ -3,3 +3,7 @@ find_package(nlohmann_json REQUIRED)
 add_executable(fmm_bench fmm_bench.cpp)
 target_link_libraries(fmm_bench PRIVATE mrfluid::mrfluid mrfluid_testing CLI11::CLI11
                       nlohmann_json::nlohmann_json mrfluid_settings)
+
+add_executable(bem_bench bem_bench.cpp)
+target_link_libraries(bem_bench PRIVATE mrfluid::mrfluid CLI11::CLI11 nlohmann_json::nlohmann_json
+                      mrfluid_settings)

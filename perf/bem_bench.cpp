@@ -1,0 +1,122 @@
+// Benchmark of one boundary-integral solve (issue 3): random particles in the seed's
+// container (SPEC §6), mu_r = 2000, minimum gap 0.04 R. Reports unknowns, GMRES
+// iterations, seconds per solve and per iteration, and that iteration's cost in FMM
+// evaluations of the same points measured in the same run. JSON on stdout.
+//
+//   build/bin/bem_bench --count 1024 --accuracy 1e-4 --threads 2 --repeat 3
+#include <CLI/CLI.hpp>
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <iostream>
+#include <mrfluid/bem/solver.hpp>
+#include <mrfluid/engine/fmm_evaluator.hpp>
+#include <nlohmann/json.hpp>
+#include <random>
+
+namespace {
+
+using clock_type = std::chrono::steady_clock;
+double since(clock_type::time_point t0) {
+  return std::chrono::duration<double>(clock_type::now() - t0).count();
+}
+
+// Random sequential addition with gaps >= gap to every other particle and the walls.
+mrf::bem::Problem random_box(int count, double gap, unsigned seed, double mu_r) {
+  mrf::bem::Problem p{.domain = mrf::bem::Domain::box, .Lx = 158.0, .Ly = 66.67, .H0 = 1};
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> ux(1 + gap, p.Lx - 1 - gap), uy(1 + gap, p.Ly - 1 - gap);
+  for (long tries = 0; int(p.particles.size()) < count; ++tries) {
+    if (tries > 10000000) throw std::runtime_error("could not place the particles");
+    const double x = ux(rng), y = uy(rng);
+    bool ok = true;
+    for (const auto& q : p.particles)
+      if (std::hypot(q.x - x, q.y - y) < 2 + gap) {
+        ok = false;
+        break;
+      }
+    if (ok) p.particles.push_back({.x = x, .y = y, .radius = 1, .mu_r = mu_r});
+  }
+  return p;
+}
+
+double median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  return v[v.size() / 2];
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"mrfluid boundary-integral solve benchmark"};
+  int count = 170, threads = 1, repeat = 3;
+  double accuracy = 1e-4, gap = 0.04, mu_r = 2000;
+  unsigned seed = 1;
+  std::string disc = "fourier";
+  app.add_option("--count", count, "particles");
+  app.add_option("--accuracy", accuracy, "target force accuracy");
+  app.add_option("--threads", threads, "worker threads");
+  app.add_option("--repeat", repeat, "solves (median reported)");
+  app.add_option("--gap", gap, "minimum gap in radii");
+  app.add_option("--mu-r", mu_r, "relative permeability");
+  app.add_option("--seed", seed, "placement seed");
+  app.add_option("--discretization", disc, "fourier | panel");
+  CLI11_PARSE(app, argc, argv);
+
+  const auto problem = random_box(count, gap, seed, mu_r);
+  const auto sched = std::make_shared<mrf::engine::Scheduler>(threads);
+  std::vector<double> setup, solve, fmm_eval;
+  mrf::bem::SolveResult last;
+  for (int r = 0; r < repeat; ++r) {
+    auto t0 = clock_type::now();
+    mrf::bem::Solver solver(problem, {.discretization = mrf::bem::parse_discretization(disc),
+                                      .accuracy = accuracy,
+                                      .scheduler = sched});
+    setup.push_back(since(t0));
+    t0 = clock_type::now();
+    last = solver.solve();
+    solve.push_back(since(t0));
+    // One FMM evaluation of the same points with the same accuracy, for the ratio.
+    const auto nodes = solver.nodes();
+    std::vector<double> x(nodes.size()), y(nodes.size()), q(nodes.size(), 1.0), u(nodes.size());
+    std::vector<std::complex<double>> g(nodes.size());
+    for (std::size_t i = 0; i < nodes.size(); ++i) x[i] = nodes[i][0], y[i] = nodes[i][1];
+    mrf::FmmEvaluator fmm(sched, {x, y}, {}, {.eps = std::clamp(0.01 * accuracy, 1e-14, 1e-3)});
+    fmm.evaluate({.charge = q}, u, g);  // warm
+    t0 = clock_type::now();
+    for (int k = 0; k < 3; ++k) fmm.evaluate({.charge = q}, u, g);
+    fmm_eval.push_back(since(t0) / 3);
+  }
+  const double t_solve = median(solve), t_fmm = median(fmm_eval);
+  int nmin = 1 << 30, nmax = 0;
+  for (int n : last.nodes_per_particle) nmin = std::min(nmin, n), nmax = std::max(nmax, n);
+  nlohmann::json j{
+      {"count", count},
+      {"area_fraction", count * M_PI / (158.0 * 66.67)},
+      {"accuracy", accuracy},
+      {"discretization", disc},
+      {"threads", threads},
+      {"unknowns", last.unknowns},
+      {"nodes_per_particle_min", nmin},
+      {"nodes_per_particle_max", nmax},
+      {"gmres_iterations", last.gmres_iterations},
+      {"residual", last.residual},
+      {"mu_eff", *last.mu_eff},
+      {"mu_eff_flux", *last.mu_eff_flux},
+      {"error_estimate", last.error_estimate},
+      {"setup_seconds", median(setup)},
+      {"solve_seconds", t_solve},
+      {"seconds_per_iteration", last.times.matvec / std::max(1, last.gmres_iterations)},
+      {"fmm_evaluation_seconds", t_fmm},
+      {"solve_in_fmm_evaluations", (median(setup) + t_solve) / t_fmm},
+      {"iteration_in_fmm_evaluations",
+       last.times.matvec / std::max(1, last.gmres_iterations) / t_fmm},
+      {"times",
+       {{"discretize", last.times.discretize},
+        {"fmm_setup", last.times.fmm_setup},
+        {"near_field", last.times.near_field},
+        {"gmres", last.times.gmres},
+        {"matvec", last.times.matvec},
+        {"observables", last.times.observables}}}};
+  std::cout << j.dump() << std::endl;
+}
