@@ -44,10 +44,12 @@ endforeach()
 add_subdirectory(fmm)
 add_subdirectory(engine)
 add_subdirectory(bem)
+add_subdirectory(io)
+add_subdirectory(app)
 
 add_library(mrfluid INTERFACE)
 add_library(mrfluid::mrfluid ALIAS mrfluid)
-target_link_libraries(mrfluid INTERFACE mrfluid::fmm mrfluid::engine mrfluid::bem)
+target_link_libraries(mrfluid INTERFACE mrfluid::fmm mrfluid::engine mrfluid::bem mrfluid::io)
 
 if(MRFLUID_BUILD_TESTS OR MRFLUID_BUILD_PERF)
   add_subdirectory(tests/support)

@@ -11,9 +11,12 @@ bash scripts/setup.sh
 echo "=== run-default: build (Release, build/) ==="
 bash scripts/build.sh build
 
-# The main job. For now it is the FMM benchmark on the default case; replace this one
-# line when the simulator's own command exists.
-MAIN_JOB=(build/bin/fmm_bench --n 200000 --eps 1e-6 --threads 0 --dist circles --repeat 3 --json)
-
+# The main job: one magnetostatic solve of the default case (until `mrfluid run` exists),
+# then the FMM benchmark it is built on.
+MAIN_JOB=(build/bin/mrfluid solve examples/chain-in-box.toml)
 echo "=== run-default: ${MAIN_JOB[*]} ==="
 "${MAIN_JOB[@]}"
+
+BENCH=(build/bin/fmm_bench --n 200000 --eps 1e-6 --threads 0 --dist circles --repeat 3 --json)
+echo "=== run-default: ${BENCH[*]} ==="
+"${BENCH[@]}"

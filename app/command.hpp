@@ -1,0 +1,21 @@
+#pragma once
+// A subcommand of the mrfluid command. Each lives in its own file (solve_command.cpp, and
+// later run, analyze, plot, study) with one add_*_command function that registers its
+// options on the top-level CLI and returns how to run it; main.cpp lists them all.
+#include <functional>
+
+namespace CLI {
+class App;
+}
+
+namespace mrf::app {
+
+struct Command {
+  CLI::App* cli = nullptr;   ///< the subcommand, owned by the top-level app
+  std::function<int()> run;  ///< runs it after parsing; returns the exit status
+};
+
+/// mrfluid solve CASE.toml [--json] [--threads N] [--set section.key=value ...]
+Command add_solve_command(CLI::App& app);
+
+}  // namespace mrf::app

@@ -1,0 +1,148 @@
+// Case file -> Case: parse the TOML, apply the overrides, check everything against the
+// schema (detail/case_table), then build the bem::Problem in reduced units (SPEC §4.2)
+// and the solver options, and finish with the geometric checks of bem::validate.
+#include <fstream>
+#include <mrfluid/io/config.hpp>
+#include <mrfluid/io/detail/case_table.hpp>
+#include <mrfluid/io/detail/overrides.hpp>
+#include <mrfluid/io/positions_file.hpp>
+#include <mrfluid/io/schema.hpp>
+#include <sstream>
+
+namespace mrf::io {
+
+namespace {
+
+using detail::CaseTable;
+using detail::fail;
+
+// What a value in the file's units is divided by to give reduced units, per key: in si the
+// particle radius for lengths and H0 for the field; in reduced units 1.
+struct Scales {
+  double length = 1, field = 1;
+  double of(std::string_view path) const {
+    switch (find_key(path)->dimension) {
+      case Dimension::length:
+        return length;
+      case Dimension::field:
+        return field;
+      case Dimension::none:
+        break;
+    }
+    return 1;
+  }
+};
+
+std::vector<detail::Pair> read_centres_file(const CaseTable& t) {
+  std::filesystem::path file = t.text("particles.file");
+  if (file.is_relative()) file = std::filesystem::path(t.file()).parent_path() / file;
+  try {
+    return read_positions(file);
+  } catch (const ConfigError& e) {
+    throw ConfigError(std::string(e.what()) + " (particles.file at " + t.where("particles.file") +
+                      ")");
+  }
+}
+
+std::vector<detail::Pair> centres(const CaseTable& t) {
+  const bool listed = t.has("particles.positions"), from_file = t.has("particles.file");
+  if (listed && from_file)
+    fail(t.where("particles.file"),
+         "particles.positions and particles.file are both given; give one of them");
+  if (!listed && !from_file)
+    fail(t.where("particles.positions"),
+         "missing required key particles.positions (or particles.file)");
+  return listed ? t.pairs("particles.positions") : read_centres_file(t);
+}
+
+bem::Problem build_problem(const CaseTable& t, const Scales& s) {
+  bem::Problem p;
+  p.domain = t.text("domain.kind") == "box" ? bem::Domain::box : bem::Domain::free_space;
+  if (p.domain == bem::Domain::box) {
+    const auto size = t.pair("domain.size");
+    p.Lx = size[0] / s.of("domain.size");
+    p.Ly = size[1] / s.of("domain.size");
+  }
+  p.H0 = t.number("field.H0") / s.of("field.H0");
+  const double radius = t.number("particles.radius") / s.of("particles.radius");
+  const double mu_r = t.number("particles.mu_r");
+  // Centres from a file are in the same units as particles.positions.
+  const double length = s.of("particles.positions");
+  for (const auto& [x, y] : centres(t))
+    p.particles.push_back({.x = x / length, .y = y / length, .radius = radius, .mu_r = mu_r});
+  return p;
+}
+
+bem::SolverOptions build_solver_options(const CaseTable& t) {
+  bem::SolverOptions o;
+  try {
+    o.discretization = bem::parse_discretization(t.text("solver.discretization"));
+  } catch (const std::invalid_argument& e) {  // the schema's choices and bem disagree
+    fail(t.where("solver.discretization"), e.what());
+  }
+  o.nodes_per_particle = t.integer("solver.nodes_per_particle");
+  o.accuracy = t.number("solver.accuracy");
+  o.tolerance = t.has("solver.tolerance") ? t.number("solver.tolerance") : 0;  // 0: accuracy/10
+  o.max_iterations = t.integer("solver.max_iterations");
+  o.restart = t.integer("solver.restart");
+  return o;
+}
+
+Case build_case(const CaseTable& t) {
+  Case c;
+  c.source = t.file();
+  Scales scales;
+  if (t.text("units") == "si") {
+    c.units = Case::Units::si;
+    c.length_unit_m = scales.length = t.number("particles.radius");
+    c.field_unit_A_per_m = scales.field = t.number("field.H0");
+  }
+  c.problem = build_problem(t, scales);
+  c.solver = build_solver_options(t);
+  std::ostringstream merged;
+  merged << t.root();
+  c.merged_config = merged.str();
+  c.warnings = t.warnings();
+  return c;
+}
+
+}  // namespace
+
+Case parse_case(std::string_view toml_text, std::string_view source_name,
+                std::span<const std::string> overrides) {
+  const std::string file(source_name);
+  toml::table root;
+  try {
+    root = toml::parse(toml_text, file);
+  } catch (const toml::parse_error& e) {
+    fail(detail::where(e.source(), file), "TOML syntax error: " + std::string(e.description()));
+  }
+  for (const std::string& text : overrides) detail::apply_override(root, text, file);
+  Case c = build_case(CaseTable(std::move(root), file));
+  validate_case(c);
+  return c;
+}
+
+Case load_case(const std::filesystem::path& file, std::span<const std::string> overrides) {
+  std::ifstream in(file, std::ios::binary);
+  if (!in || std::filesystem::is_directory(file))
+    throw ConfigError(file.string() + ": cannot read the case file");
+  std::ostringstream text;
+  text << in.rdbuf();
+  return parse_case(text.str(), file.string(), overrides);
+}
+
+void validate_case(const Case& c) {
+  try {
+    bem::validate(c.problem);
+  } catch (const std::invalid_argument& e) {
+    std::ostringstream message;
+    message << c.source << ": invalid geometry: " << e.what();
+    if (c.units == Case::Units::si)
+      message << " (lengths in reduced units: divided by particles.radius = " << c.length_unit_m
+              << " m)";
+    throw ConfigError(message.str());
+  }
+}
+
+}  // namespace mrf::io

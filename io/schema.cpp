@@ -1,0 +1,212 @@
+// The key table of the case file. Defaults of the [particles] and [solver] rows repeat
+// those of bem::Particle and bem::SolverOptions; tests/io/test_config.cpp checks that
+// they agree.
+#include <algorithm>
+#include <array>
+#include <mrfluid/io/schema.hpp>
+
+namespace mrf::io {
+
+namespace {
+
+constexpr std::string_view kUnits[] = {"reduced", "si"};
+constexpr std::string_view kDomains[] = {"box", "free"};
+// Must match bem::parse_discretization (a test checks every name parses).
+constexpr std::string_view kDiscretizations[] = {"fourier", "panel"};
+
+using enum ValueType;
+
+const KeySpec kSchema[] = {
+    {.path = "units",
+     .type = string,
+     .default_value = R"("reduced")",
+     .meaning = "unit system of every length and field in the file: \"reduced\" (lengths in "
+                "R, field in H0, SPEC §4.2) or \"si\" (metres, A/m)",
+     .choices = kUnits},
+
+    {.path = "domain.kind",
+     .type = string,
+     .default_value = R"("box")",
+     .meaning = "\"box\": the seed's container [0, Lx] × [0, Ly] with phi = H0 (Ly − y) on its "
+                "walls; \"free\": free space, phi → −H0 y at infinity (SPEC §1)",
+     .choices = kDomains},
+    {.path = "domain.size",
+     .type = pair,
+     .dimension = Dimension::length,
+     .range = Range::positive,
+     .meaning = "container size [Lx, Ly] (seed: [158.0, 66.67] in R)",
+     .required = Required::in_box},
+
+    {.path = "field.H0",
+     .type = number,
+     .dimension = Dimension::field,
+     .range = Range::positive,
+     .default_value = "1.0",
+     .meaning = "applied field, uniform, along +y; with si it is the field unit (seed: 1.33e4 "
+                "A/m)",
+     .required = Required::in_si},
+
+    {.path = "particles.radius",
+     .type = number,
+     .dimension = Dimension::length,
+     .range = Range::positive,
+     .default_value = "1.0",
+     .meaning = "particle radius R; with si it is the length unit (seed: 1.5e-6 m)",
+     .required = Required::in_si},
+    {.path = "particles.mu_r",
+     .type = number,
+     .range = Range::positive,
+     .default_value = "2000.0",
+     .meaning = "relative permeability mu_k / mu0 of every particle (seed: 2000)"},
+    {.path = "particles.positions",
+     .type = pair_list,
+     .dimension = Dimension::length,
+     .meaning = "particle centres [[x, y], …]; give exactly one of positions and file"},
+    {.path = "particles.file",
+     .type = path,
+     .dimension = Dimension::length,
+     .meaning = "CSV file of particle centres, one x,y per line (see below); relative to the "
+                "case file's directory"},
+
+    {.path = "solver.discretization",
+     .type = string,
+     .default_value = R"("fourier")",
+     .meaning = "\"fourier\": trapezoidal nodes on each circle, resolution from each gap; "
+                "\"panel\": the seed's constant panels (SPEC §2.4)",
+     .choices = kDiscretizations},
+    {.path = "solver.nodes_per_particle",
+     .type = integer,
+     .range = Range::non_negative,
+     .default_value = "0",
+     .meaning = "fixed nodes (or panels) per particle; 0: chosen per particle from accuracy "
+                "(fourier) or 64 (panel)"},
+    {.path = "solver.accuracy",
+     .type = number,
+     .range = Range::open_unit,
+     .default_value = "1e-6",
+     .meaning = "target relative accuracy of the forces; sets resolution, FMM accuracy and "
+                "the default tolerance"},
+    {.path = "solver.tolerance",
+     .type = number,
+     .range = Range::open_unit,
+     .meaning = "GMRES relative residual; absent: accuracy / 10"},
+    {.path = "solver.max_iterations",
+     .type = integer,
+     .range = Range::at_least_one,
+     .default_value = "1000",
+     .meaning = "GMRES iterations at most"},
+    {.path = "solver.restart",
+     .type = integer,
+     .range = Range::at_least_one,
+     .default_value = "200",
+     .meaning = "GMRES restart length (Krylov vectors kept)"},
+};
+
+std::string_view range_text(Range range) {
+  switch (range) {
+    case Range::any:
+      return "";
+    case Range::positive:
+      return " > 0";
+    case Range::non_negative:
+      return " >= 0";
+    case Range::open_unit:
+      return " in (0, 1)";
+    case Range::at_least_one:
+      return " >= 1";
+  }
+  return "";
+}
+
+std::string default_text(const KeySpec& key) {
+  // append(), not "`" + std::string(...): GCC 12 reports a false -Wrestrict on the latter.
+  std::string text =
+      key.default_value.empty() ? "–" : std::string("`").append(key.default_value).append("`");
+  switch (key.required) {
+    case Required::no:
+      break;
+    case Required::yes:
+      return "required";
+    case Required::in_si:
+      return text + " (required with si)";
+    case Required::in_box:
+      return "required for box";
+  }
+  return text;
+}
+
+}  // namespace
+
+std::string_view KeySpec::section() const {
+  const auto dot = path.find('.');
+  return dot == std::string_view::npos ? std::string_view{} : path.substr(0, dot);
+}
+
+std::string_view KeySpec::name() const {
+  const auto dot = path.find('.');
+  return dot == std::string_view::npos ? path : path.substr(dot + 1);
+}
+
+std::span<const KeySpec> schema() {
+  return kSchema;
+}
+
+const KeySpec* find_key(std::string_view path) {
+  const auto it = std::find_if(std::begin(kSchema), std::end(kSchema),
+                               [&](const KeySpec& k) { return k.path == path; });
+  return it == std::end(kSchema) ? nullptr : &*it;
+}
+
+bool is_section(std::string_view name) {
+  return !name.empty() && std::any_of(std::begin(kSchema), std::end(kSchema),
+                                      [&](const KeySpec& k) { return k.section() == name; });
+}
+
+std::string expectation(const KeySpec& key) {
+  const std::string range(range_text(key.range));
+  switch (key.type) {
+    case string: {
+      std::string text = "one of";
+      for (std::size_t i = 0; i < key.choices.size(); ++i)
+        text += (i ? ", \"" : " \"") + std::string(key.choices[i]) + "\"";
+      return text;
+    }
+    case number:
+      return "a number" + range;
+    case integer:
+      return "an integer" + range;
+    case pair:
+      return "a pair [a, b] of numbers" + range;
+    case pair_list:
+      return "a list of pairs [[x, y], ...] of numbers" + range;
+    case path:
+      return "a file name (string)";
+  }
+  return {};
+}
+
+std::string_view unit_text(const KeySpec& key) {
+  switch (key.dimension) {
+    case Dimension::length:
+      return "R / m";
+    case Dimension::field:
+      return "H0 / A/m";
+    case Dimension::none:
+      break;
+  }
+  return key.type == number || key.type == integer ? "1" : "–";
+}
+
+std::string schema_markdown() {
+  std::string md =
+      "| key | value | unit (reduced / si) | default | meaning |\n"
+      "|---|---|---|---|---|\n";
+  for (const KeySpec& key : kSchema) {
+    md += "| `" + std::string(key.path) + "` | " + expectation(key) + " | " +
+          std::string(unit_text(key)) + " | " + default_text(key) + " | " +
+          std::string(key.meaning) + " |\n";
+  }
+  return md;
+}
+
+}  // namespace mrf::io
