@@ -44,15 +44,9 @@ std::vector<detail::Pair> read_centres_file(const CaseTable& t) {
   }
 }
 
+// The schema has checked that exactly one of positions and file is given.
 std::vector<detail::Pair> centres(const CaseTable& t) {
-  const bool listed = t.has("particles.positions"), from_file = t.has("particles.file");
-  if (listed && from_file)
-    fail(t.where("particles.file"),
-         "particles.positions and particles.file are both given; give one of them");
-  if (!listed && !from_file)
-    fail(t.where("particles.positions"),
-         "missing required key particles.positions (or particles.file)");
-  return listed ? t.pairs("particles.positions") : read_centres_file(t);
+  return t.has("particles.positions") ? t.pairs("particles.positions") : read_centres_file(t);
 }
 
 bem::Problem build_problem(const CaseTable& t, const Scales& s) {

@@ -61,12 +61,16 @@ const KeySpec kSchema[] = {
     {.path = "particles.positions",
      .type = pair_list,
      .dimension = Dimension::length,
-     .meaning = "particle centres [[x, y], …]; give exactly one of positions and file"},
+     .meaning = "particle centres [[x, y], …]",
+     .required = Required::either,
+     .excludes = "particles.file"},
     {.path = "particles.file",
      .type = path,
      .dimension = Dimension::length,
      .meaning = "CSV file of particle centres, one x,y per line (see below); relative to the "
-                "case file's directory"},
+                "case file's directory",
+     .required = Required::either,
+     .excludes = "particles.positions"},
 
     {.path = "solver.discretization",
      .type = string,
@@ -131,6 +135,8 @@ std::string default_text(const KeySpec& key) {
       return text + " (required with si)";
     case Required::in_box:
       return "required for box";
+    case Required::either:
+      return "required: this or `" + std::string(key.excludes) + "`";
   }
   return text;
 }

@@ -47,6 +47,7 @@ enum class Required {
   yes,
   in_si,   ///< when units = "si" (reduced units fall back to the default)
   in_box,  ///< when domain.kind = "box"; ignored, with a warning, otherwise
+  either,  ///< this key or its `excludes` partner, exactly one of them
 };
 
 struct KeySpec {
@@ -60,6 +61,10 @@ struct KeySpec {
   std::string_view meaning = {};
   std::span<const std::string_view> choices = {};  ///< string keys only
   Required required = Required::no;
+  /// A key of the same section that must not be given with this one (positions and
+  /// file of [particles]); a --set of this key removes it, so an override can switch between
+  /// them.
+  std::string_view excludes = {};
 
   std::string_view section() const;  ///< "particles" for "particles.mu_r"; "" at top level
   std::string_view name() const;     ///< "mu_r" for "particles.mu_r"

@@ -188,6 +188,14 @@ void CaseTable::check_required() {
           warnings_.push_back(where(key.path) + ": " + std::string(key.path) +
                               " is ignored: domain.kind is not \"box\"");
         break;
+      case Required::either:
+        if (present && has(key.excludes))
+          fail(where(key.excludes), std::string(key.path) + " and " + std::string(key.excludes) +
+                                        " are both given; give one of them");
+        if (!present && !has(key.excludes))
+          fail(where(key.path), "missing required key " + std::string(key.path) + " (or " +
+                                    std::string(key.excludes) + ")");
+        break;
     }
   }
 }

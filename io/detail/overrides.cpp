@@ -20,9 +20,8 @@ bool is_bare_word(std::string_view s) {
 
 void apply_override(toml::table& root, std::string_view text, std::string_view file) {
   const std::string origin = "--set " + std::string(text);
-  auto bad = [&](const std::string& problem) {
-    fail(std::string(file) + " (" + origin + ")", problem);
-  };
+  const std::string location = std::string(file) + " (" + origin + ")";
+  auto bad = [&](const std::string& problem) { fail(location, problem); };
 
   const auto eq = text.find('=');
   if (eq == std::string_view::npos) bad("expected key=value");
@@ -30,7 +29,8 @@ void apply_override(toml::table& root, std::string_view text, std::string_view f
   const std::string_view value = trim(text.substr(eq + 1));
   if (is_section(path))
     bad(path + " is a section: set one of its keys, as " + path + ".<key>=value");
-  if (!find_key(path)) bad("unknown key " + path + did_you_mean(path));
+  const KeySpec* key = find_key(path);
+  if (!key) fail(location, "unknown key " + path + did_you_mean(path));  // noreturn: key is set
   if (value.empty()) bad(path + ": no value after '='");
 
   toml::table parsed;
@@ -54,6 +54,8 @@ void apply_override(toml::table& root, std::string_view text, std::string_view f
     if (!target) bad("cannot set " + path + ": " + section + " in the file is not a section");
   }
   target->insert_or_assign(name, std::move(*parsed.get("v")));
+  // --set particles.positions=... on a case that reads a positions file replaces the file.
+  if (!key->excludes.empty()) target->erase(key->excludes.substr(key->excludes.find('.') + 1));
 }
 
 }  // namespace mrf::io::detail

@@ -353,8 +353,15 @@ TEST_CASE("config: positions from a file beside the case file") {
   CHECK(contains(e, "particles.file"));
   CHECK(contains(load_error_of("positions/case.toml", {"particles.file=\"missing.csv\""}),
                  "missing.csv: cannot open"));
-  CHECK(contains(load_error_of("positions/case.toml", {"particles.positions=[[1, 1]]"}),
-                 "particles.positions and particles.file are both given"));
+
+  // An override of one of the two replaces the other.
+  const Case listed = mrf::io::load_case(data("positions/case.toml"),
+                                         std::vector<std::string>{"particles.positions=[[2, 3]]"});
+  REQUIRE(listed.problem.particles.size() == 1);
+  CHECK(listed.problem.particles[0].x == 2.0);
+  CHECK_FALSE(contains(listed.merged_config, "centres.csv"));
+  CHECK(contains(error_of(with("mu_r = 2000.0", "file = \"centres.csv\"")),
+                 "case.toml:9:8: particles.positions and particles.file are both given"));
 }
 
 TEST_CASE("positions file: separators, header, comments, malformed lines") {
