@@ -15,7 +15,6 @@ constexpr int kConfigError = 2;
 constexpr int kOtherError = 1;
 
 int report(const char* what, int status) {
-  std::cout.flush();
   std::cerr << "mrfluid: error: " << what << '\n';
   return status;
 }

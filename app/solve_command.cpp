@@ -24,17 +24,14 @@ int run_solve(const SolveArgs& args) {
   bem::SolverOptions options = c.solver;
   options.threads = args.case_options.threads;
 
-  bem::SolveResult result;
-  {
-    std::optional<bem::Solver> solver;
-    try {
-      solver.emplace(c.problem, options);
-    } catch (const std::invalid_argument& e) {
-      // The solver rejects what validate_case let through (or options): still the case's fault.
-      throw io::ConfigError(c.source + ": " + e.what());
-    }
-    result = solver->solve();
+  std::optional<bem::Solver> solver;
+  try {
+    solver.emplace(c.problem, options);
+  } catch (const std::invalid_argument& e) {
+    // The solver rejects what validate_case let through (or options): still the case's fault.
+    throw io::ConfigError(c.source + ": " + e.what());
   }
+  const bem::SolveResult result = solver->solve();
   if (!result.converged)
     std::cerr << "mrfluid: warning: GMRES did not converge in " << result.gmres_iterations
               << " iterations (residual " << result.residual << ")\n";
