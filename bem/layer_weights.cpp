@@ -213,3 +213,50 @@ void circle_self_gradient(double theta0, std::span<const double> eta, std::span<
 }
 
 }  // namespace mrf::bem
+
+namespace mrf::bem {
+
+std::vector<complex> circle_coefficients(double theta0, std::span<const double> eta) {
+  const int n = int(eta.size()), M = n / 2;
+  std::vector<complex> a(M + 1, 0.0);
+  for (int j = 0; j < n; ++j) {
+    const complex step = std::polar(1.0, -(theta0 + 2 * std::numbers::pi * j / n));
+    complex e = 1;
+    for (int m = 0; m <= M; ++m, e *= step) a[m] += eta[j] * e;
+  }
+  for (int m = 0; m <= M; ++m) a[m] *= (m == M ? 0.5 : 1.0) / n;
+  return a;
+}
+
+void circle_field(complex c, double R, std::span<const complex> a, complex z, double* pot,
+                  complex& grad) {
+  const int M = int(a.size()) - 1;
+  const complex dz = z - c;
+  const double a0 = a[0].real();
+  if (std::abs(dz) >= R) {
+    const complex zeta = R / dz;
+    complex zm = 1, sum = 0;
+    double sum_log = 0;
+    for (int m = 1; m <= M; ++m) {
+      zm *= zeta;
+      const complex term = std::conj(a[m]) * zm;
+      sum += term;
+      sum_log += term.real() / m;
+    }
+    if (pot) *pot = R * (a0 * std::log(std::abs(dz)) - sum_log);
+    grad = std::conj(R * (a0 + sum) / dz);
+  } else {
+    const complex w = dz / R;
+    complex wm = 1, sum = 0;
+    double sum_log = 0;
+    for (int m = 1; m <= M; ++m) {
+      sum += a[m] * wm;  // w^{m-1}
+      wm *= w;
+      sum_log += (a[m] * wm).real() / m;
+    }
+    if (pot) *pot = R * (a0 * std::log(R) - sum_log);
+    grad = std::conj(-sum);
+  }
+}
+
+}  // namespace mrf::bem

@@ -10,6 +10,7 @@
 // integral. A target on the element itself (`on_node` >= 0) gets the principal value.
 #include <complex>
 #include <span>
+#include <vector>
 
 namespace mrf::bem {
 
@@ -57,5 +58,19 @@ namespace mrf::bem {
 /// densities `eta` at its n nodes: normal part mean(eta)/2 (K' = mean/2), tangential
 /// part minus half the discrete Hilbert transform (S e^{im theta} = -R/(2|m|) e^{im theta}).
 void circle_self_gradient(double theta0, std::span<const double> eta, std::span<complex> grad);
+
+}  // namespace mrf::bem
+
+namespace mrf::bem {
+
+/// Coefficients a_0 .. a_{n/2} of the trigonometric interpolant of the values `eta` at
+/// the n nodes theta0 + 2 pi j / n (the Nyquist one halved): eta = sum_m a_m e^{i m theta}.
+std::vector<complex> circle_coefficients(double theta0, std::span<const double> eta);
+
+/// The single layer of that interpolant at z: the finite multipole expansion outside the
+/// circle, the local one inside (what circle_weights gives node by node, for a whole
+/// density at once, in O(n) per target).
+void circle_field(complex c, double R, std::span<const complex> a, complex z, double* pot,
+                  complex& grad);
 
 }  // namespace mrf::bem

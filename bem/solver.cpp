@@ -50,6 +50,7 @@ struct Solver::Impl {
   std::vector<complex> dipole, grad;
   SolveTimes setup;
   double matvec_seconds = 0;
+  const double* field_of_density = nullptr;  // the workspace holds the field of density
 
   bool has_walls() const { return mesh.size() > mesh.particle_nodes; }
 
@@ -69,6 +70,7 @@ struct Solver::Impl {
   void matvec(std::span<const double> u, std::span<double> out) {
     const auto t0 = clock::now();
     far_field(u);
+    field_of_density = u.data() == density.data() ? density.data() : nullptr;
     const std::size_t np = mesh.particle_nodes, n = mesh.size();
     for (std::size_t t = 0; t < np; ++t) out[t] = (std::conj(mesh.nu[t]) * grad[t]).real();
     for (std::size_t t = np; t < n; ++t) out[t] = pot[t];
@@ -78,21 +80,22 @@ struct Solver::Impl {
     matvec_seconds += seconds_since(t0);
   }
 
+  // The unknowns carry only what the particles add to the applied potential
+  // phi_0 = -H0 y (free space) or f = H0 (Ly - y) (box, SPEC §1): f is harmonic with the
+  // wall data itself, so phi = phi_0 + sum S eta + D xi leaves the walls homogeneous data
+  // and every particle the free-space right-hand side 2 lambda d phi_0/dn (SPEC §2.2).
+  // The wall density is then the particles' image field alone, and GMRES's relative
+  // residual measures the particles' equations rather than the large wall data.
   std::vector<double> rhs() const {
     std::vector<double> b(mesh.size(), 0.0);
-    const double H0 = problem.H0;
-    if (problem.domain == Domain::free_space) {
-      for (std::size_t t = 0; t < mesh.particle_nodes; ++t)
-        b[t] = -2 * mesh.contrast[t] * H0 * mesh.nu[t].imag();
-    } else {
-      for (std::size_t t = mesh.particle_nodes; t < mesh.size(); ++t)
-        b[t] = 2 * H0 * (problem.Ly - mesh.z[t].imag());
-    }
+    for (std::size_t t = 0; t < mesh.particle_nodes; ++t)
+      b[t] = -2 * mesh.contrast[t] * problem.H0 * mesh.nu[t].imag();
     return b;
   }
 
-  complex applied_gradient() const {
-    return problem.domain == Domain::free_space ? complex(0, -problem.H0) : complex(0, 0);
+  complex applied_gradient() const { return complex(0, -problem.H0); }
+  double applied_potential(double y) const {
+    return problem.H0 * ((problem.domain == Domain::box ? problem.Ly : 0.0) - y);
   }
 
   void observables(SolveResult& r);
@@ -173,10 +176,56 @@ SolveResult Solver::solve(std::span<const double> warm_start) {
 
 void Solver::Impl::observables(SolveResult& r) {
   const std::size_t M = problem.particles.size(), np = mesh.particle_nodes, n = mesh.size();
-  far_field(density);
+  // GMRES ends on the residual of the final densities, so the workspace normally holds
+  // their field already.
+  if (field_of_density != density.data()) far_field(density);
+  std::vector<double> pot_full(pot);
+  std::vector<complex> grad_full(grad);
+  // The particles' single layers alone, for the flux; the double layer's potential is the
+  // difference.
+  if (has_walls() && np) far_field(density, true, false);
+  const std::vector<double>& pot_S = has_walls() && np ? pot : pot_full;
+  const std::vector<complex>& grad_S = has_walls() && np ? grad : grad_full;
+
   // Gradients lose a digit or two more than potentials to the point rule near an
   // element: the observables get a wider near zone than the matvec.
   const NearLists near_obs = find_near(mesh, mesh.z, eps_near * eps_near, true);
+  // Circles: the interpolant's coefficients once per particle, then O(n) per target.
+  std::vector<std::vector<complex>> coeff(M);
+  tbb::parallel_for(std::size_t{0}, M, [&](std::size_t k) {
+    const Element& e = mesh.elements[mesh.element_of_node[mesh.particle_begin[k]]];
+    if (e.kind == Element::Kind::circle)
+      coeff[k] = circle_coefficients(e.theta0, {density.data() + e.begin, e.count});
+  });
+  // "Exact minus point sum" of element el at node t, applied to the densities.
+  auto correction = [&](const Element& el, std::size_t t, double* p, complex& g,
+                        std::vector<double>& pw, std::vector<complex>& gw) {
+    if (gw.size() < el.count) gw.resize(el.count), pw.resize(el.count);
+    const std::span<const double> u(density.data() + el.begin, el.count);
+    const int on = t >= el.begin && t < el.begin + el.count ? int(t - el.begin) : -1;
+    double pe = 0;
+    complex ge = 0;
+    const std::span<double> pws = p ? std::span(pw.data(), el.count) : std::span<double>{};
+    if (el.kind == Element::Kind::circle && on < 0) {
+      circle_field(el.c, el.radius, coeff[el.owner], mesh.z[t], p ? &pe : nullptr, ge);
+      point_weights({mesh.z.data() + el.begin, el.count}, {mesh.ds.data() + el.begin, el.count},
+                    {mesh.nu.data() + el.begin, el.count}, el.layer, mesh.z[t], pws,
+                    {gw.data(), el.count});
+      for (std::uint32_t j = 0; j < el.count; ++j) {
+        ge -= gw[j] * u[j];
+        if (p) pe -= pw[j] * u[j];
+      }
+    } else {
+      correction_weights(mesh, el, mesh.z[t], on, pws, {gw.data(), el.count});
+      for (std::uint32_t j = 0; j < el.count; ++j) {
+        ge += gw[j] * u[j];
+        if (p) pe += pw[j] * u[j];
+      }
+    }
+    g += ge;
+    if (p) *p += pe;
+  };
+
   std::vector<complex> g_other(np), g_plus(np);
   const complex g0 = applied_gradient();
   // Particle nodes: the field of every source but the particle's own (SPEC §3.1), and
@@ -184,28 +233,24 @@ void Solver::Impl::observables(SolveResult& r) {
   tbb::parallel_for(std::size_t{0}, M, [&](std::size_t k) {
     const std::size_t b = mesh.particle_begin[k], e = mesh.particle_begin[k + 1];
     const std::size_t nk = e - b;
-    std::vector<double> pw;
+    std::vector<double> pw(16);
     std::vector<complex> gw(std::max<std::size_t>(nk, 16)), own(nk, 0.0);
     const std::span<const complex> own_z(mesh.z.data() + b, nk), own_nu(mesh.nu.data() + b, nk);
     const std::span<const double> own_ds(mesh.ds.data() + b, nk), own_eta(density.data() + b, nk);
-    // Own principal value gradient at own nodes.
-    const Element& first = mesh.elements[mesh.element_of_node[b]];
     // Both discretizations put equispaced nodes on the circle (arc midpoints for the
     // panels), so the own principal-value field is the spectral one of the nodal values.
+    const Element& first = mesh.elements[mesh.element_of_node[b]];
     circle_self_gradient(first.kind == Element::Kind::circle ? first.theta0 : std::arg(own_nu[0]),
                          own_eta, own);
     for (std::size_t t = b; t < e; ++t) {
-      complex g = grad[t] + g0;
+      complex g = grad_full[t] + g0;
       // Remove the FMM's point sum of the particle's own nodes ...
       point_weights(own_z, own_ds, own_nu, Layer::single, mesh.z[t], {}, {gw.data(), nk});
       for (std::size_t j = 0; j < nk; ++j) g -= gw[j] * density[b + j];
       // ... and replace the point sums of other near elements by exact integrals.
       for (auto ei : near_obs.of(t)) {
         const Element& el = mesh.elements[ei];
-        if (el.owner == int(k)) continue;
-        if (gw.size() < el.count) gw.resize(el.count);
-        correction_weights(mesh, el, mesh.z[t], -1, {}, {gw.data(), el.count});
-        for (std::uint32_t j = 0; j < el.count; ++j) g += gw[j] * density[el.begin + j];
+        if (el.owner != int(k)) correction(el, t, nullptr, g, pw, gw);
       }
       g_other[t] = g;
       g_plus[t] = g + own[t - b] + 0.5 * density[t] * mesh.nu[t];
@@ -217,38 +262,22 @@ void Solver::Impl::observables(SolveResult& r) {
   //   \oint y d(D xi)/dn ds = \oint (D xi)^- n_y ds,  (D xi)^- = xi/2 + K xi,
   // while the particles' single layers keep their (smooth) normal derivative.
   std::vector<double> wall_flux(n, 0.0);
-  if (has_walls()) {
-    std::vector<double> pot_D(n);
-    std::vector<complex> grad_S(n);
-    far_field(density, true, false);
-    std::copy(grad.begin(), grad.end(), grad_S.begin());
-    far_field(density, false, true);
-    std::copy(pot.begin(), pot.end(), pot_D.begin());
-    far_field(density);  // leave the workspace holding the full field
-    tbb::parallel_for(np, n, [&](std::size_t t) {
-      complex gS = grad_S[t];
-      double KD = pot_D[t];
-      std::vector<double> pw(16);
-      std::vector<complex> gw(16);
-      for (auto ei : near_obs.of(t)) {
-        const Element& el = mesh.elements[ei];
-        if (gw.size() < el.count) gw.resize(el.count), pw.resize(el.count);
-        const int on = t >= el.begin && t < el.begin + el.count ? int(t - el.begin) : -1;
-        const bool single = el.layer == Layer::single;
-        correction_weights(mesh, el, mesh.z[t], on,
-                           single ? std::span<double>{} : std::span(pw.data(), el.count),
-                           single ? std::span(gw.data(), el.count) : std::span<complex>{});
-        for (std::uint32_t j = 0; j < el.count; ++j) {
-          if (single)
-            gS += gw[j] * density[el.begin + j];
-          else
-            KD += pw[j] * density[el.begin + j];
-        }
-      }
-      const double yt = mesh.z[t].imag(), ny = mesh.nu[t].imag();
-      wall_flux[t] = yt * (std::conj(mesh.nu[t]) * gS).real() + ny * (0.5 * density[t] + KD);
-    });
-  }
+  tbb::parallel_for(np, n, [&](std::size_t t) {
+    complex gS = np ? grad_S[t] : complex(0, 0), unused = 0;
+    double KD = pot_full[t] - (np ? pot_S[t] : 0.0);
+    std::vector<double> pw(16);
+    std::vector<complex> gw(16);
+    for (auto ei : near_obs.of(t)) {
+      const Element& el = mesh.elements[ei];
+      if (el.layer == Layer::single)
+        correction(el, t, nullptr, gS, pw, gw);
+      else
+        correction(el, t, &KD, unused, pw, gw);
+    }
+    const double yt = mesh.z[t].imag(), ny = mesh.nu[t].imag();
+    wall_flux[t] = yt * (std::conj(mesh.nu[t]) * gS).real() + ny * (0.5 * density[t] + KD);
+  });
+  field_of_density = nullptr;
 
   r.forces.assign(M, {0, 0}), r.forces_stress.assign(M, {0, 0}), r.dipoles.assign(M, {0, 0});
   double my_sum = 0;
@@ -273,7 +302,8 @@ void Solver::Impl::observables(SolveResult& r) {
     r.mu_eff = 1 - my_sum * scale;  // SPEC §3.2, the dipole identity
     double flux = 0;
     for (std::size_t t = np; t < n; ++t) flux += mesh.ds[t] * wall_flux[t];
-    r.mu_eff_flux = -flux * scale;
+    // \oint y df/dn ds = -H0 |Omega0| gives the 1; `flux` is the particles' share.
+    r.mu_eff_flux = 1 - flux * scale;
   }
 }
 
@@ -316,7 +346,7 @@ Solver::Field Solver::field(std::span<const Vec2> points) const {
           g += gw[j] * m.density[el.begin + j];
         }
       }
-      if (m.problem.domain == Domain::free_space) u -= m.problem.H0 * py[i];
+      u += m.applied_potential(py[i]);
       g += g0;
       f.potential[i] = u;
       f.H[i] = {-g.real(), -g.imag()};

@@ -52,6 +52,8 @@ int main(int argc, char** argv) {
   int count = 170, threads = 1, repeat = 3;
   double accuracy = 1e-4, gap = 0.04, mu_r = 2000;
   unsigned seed = 1;
+  double tolerance = 0;
+  bool reference = false;
   std::string disc = "fourier";
   app.add_option("--count", count, "particles");
   app.add_option("--accuracy", accuracy, "target force accuracy");
@@ -61,6 +63,9 @@ int main(int argc, char** argv) {
   app.add_option("--mu-r", mu_r, "relative permeability");
   app.add_option("--seed", seed, "placement seed");
   app.add_option("--discretization", disc, "fourier | panel");
+  app.add_option("--tolerance", tolerance, "GMRES tolerance (0: the solver's default)");
+  app.add_flag("--reference", reference,
+               "also solve at accuracy/1000 (fourier) and report the force error against it");
   CLI11_PARSE(app, argc, argv);
 
   const auto problem = random_box(count, gap, seed, mu_r);
@@ -71,6 +76,7 @@ int main(int argc, char** argv) {
     auto t0 = clock_type::now();
     mrf::bem::Solver solver(problem, {.discretization = mrf::bem::parse_discretization(disc),
                                       .accuracy = accuracy,
+                                      .tolerance = tolerance,
                                       .scheduler = sched});
     setup.push_back(since(t0));
     t0 = clock_type::now();
@@ -118,5 +124,19 @@ int main(int argc, char** argv) {
         {"gmres", last.times.gmres},
         {"matvec", last.times.matvec},
         {"observables", last.times.observables}}}};
+  if (reference) {
+    // Force error: max_k |F_k - F_ref_k| / max_k |F_ref_k|, the reference a Fourier solve
+    // at a thousandth of the accuracy.
+    const auto ref =
+        mrf::bem::Solver(problem, {.accuracy = accuracy * 1e-3, .scheduler = sched}).solve();
+    double num = 0, den = 0;
+    for (std::size_t k = 0; k < ref.forces.size(); ++k) {
+      num = std::max(num, std::hypot(last.forces[k][0] - ref.forces[k][0],
+                                     last.forces[k][1] - ref.forces[k][1]));
+      den = std::max(den, std::hypot(ref.forces[k][0], ref.forces[k][1]));
+    }
+    j["force_error"] = num / den;
+    j["mu_eff_error"] = std::abs(*last.mu_eff - *ref.mu_eff);
+  }
   std::cout << j.dump() << std::endl;
 }

@@ -123,3 +123,56 @@ TEST_CASE("square arrays approach the Rayleigh-method value as the columns grow"
     last_gap = std::abs(gap);
   }
 }
+
+namespace {
+
+// Random sequential placement, gaps >= 0.04 R to each other and the walls.
+Problem random_box(int count, double Lx, double Ly, unsigned seed) {
+  Problem p{.domain = Domain::box, .Lx = Lx, .Ly = Ly, .H0 = 1};
+  unsigned s = seed;
+  auto uniform = [&] {
+    s = s * 1664525u + 1013904223u;
+    return (s >> 8) / double(1 << 24);
+  };
+  while (int(p.particles.size()) < count) {
+    const double x = 1.04 + uniform() * (Lx - 2.08), y = 1.04 + uniform() * (Ly - 2.08);
+    bool ok = true;
+    for (const auto& q : p.particles) ok = ok && std::hypot(q.x - x, q.y - y) >= 2.04;
+    if (ok) p.particles.push_back({.x = x, .y = y, .radius = 1, .mu_r = 2000});
+  }
+  return p;
+}
+
+}  // namespace
+
+TEST_CASE("many particles: the forces meet the accuracy asked, warm starts converge at once") {
+  const auto p = random_box(40, 24, 16, 7);  // area fraction 0.33
+  const auto ref = Solver(p, {.accuracy = 1e-9, .threads = 2}).solve();
+  double fmax = 0;
+  for (const auto& f : ref.forces) fmax = std::max(fmax, std::hypot(f[0], f[1]));
+  for (double acc : {1e-3, 1e-4, 1e-6}) {
+    Solver s(p, {.accuracy = acc, .threads = 2});
+    const auto r = s.solve();
+    double err = 0;
+    for (std::size_t k = 0; k < r.forces.size(); ++k)
+      err = std::max(
+          err, std::hypot(r.forces[k][0] - ref.forces[k][0], r.forces[k][1] - ref.forces[k][1]));
+    CAPTURE(acc);
+    CAPTURE(r.gmres_iterations);
+    CHECK(err < acc * fmax);
+    CHECK(std::abs(*r.mu_eff - *ref.mu_eff) < acc);
+    CHECK(std::abs(*r.mu_eff_flux - *ref.mu_eff) < acc);
+    // Started from its own solution GMRES has nothing left to do; from a slightly moved
+    // configuration's solution (the dynamics' case) it needs fewer iterations.
+    const std::vector<double> x(s.densities().begin(), s.densities().end());
+    CHECK(s.solve(x).gmres_iterations <= 1);
+    auto q = p;
+    for (auto& particle : q.particles) particle.x += 1e-5;
+    Solver moved(q, {.accuracy = acc, .threads = 2});
+    const auto cold = moved.solve();
+    REQUIRE(cold.unknowns == x.size());  // a shift this small keeps the discretization
+    const auto warm = moved.solve(x);
+    CHECK(warm.gmres_iterations < cold.gmres_iterations);
+    CHECK(warm.converged);
+  }
+}
