@@ -93,6 +93,14 @@ void validate(const Problem& problem) {
   });
 }
 
+std::vector<ClosePair> close_pairs(const Problem& problem, double reach) {
+  std::vector<ClosePair> pairs;
+  for_each_close_pair(problem, reach, [&](std::size_t k, std::size_t l, double g) {
+    pairs.push_back({k, l, g});
+  });
+  return pairs;
+}
+
 std::vector<double> surface_gaps(const Problem& problem) {
   const std::size_t n = problem.particles.size();
   std::vector<double> gap(n);

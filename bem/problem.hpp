@@ -39,4 +39,12 @@ void validate(const Problem& problem);
 /// (infinity if it has none), for every particle: the gaps that set the resolution.
 std::vector<double> surface_gaps(const Problem& problem);
 
+/// Every pair of particles whose surfaces are closer than `reach`: (k, l, gap), k < l,
+/// ordered by k then l. O(N) with a cell list.
+struct ClosePair {
+  std::size_t k, l;
+  double gap;
+};
+std::vector<ClosePair> close_pairs(const Problem& problem, double reach);
+
 }  // namespace mrf::bem

@@ -5,6 +5,7 @@
 #include <mrfluid/bem/discretization.hpp>
 #include <mrfluid/bem/gmres.hpp>
 #include <mrfluid/bem/near_field.hpp>
+#include <mrfluid/bem/preconditioner.hpp>
 #include <mrfluid/bem/solver.hpp>
 #include <mrfluid/engine/fmm_evaluator.hpp>
 #include <numbers>
@@ -43,6 +44,7 @@ struct Solver::Impl {
   std::unique_ptr<FmmEvaluator> fmm;
   NearLists near;
   NearMatrix near_matrix;
+  std::unique_ptr<ClusterPreconditioner> preconditioner;
   double eps_fmm = 1e-8, eps_near = 1e-10, tolerance = 1e-7;
   std::vector<double> density;
   // Workspace of one FMM evaluation.
@@ -94,8 +96,8 @@ struct Solver::Impl {
   }
 
   complex applied_gradient() const { return complex(0, -problem.H0); }
-  double applied_potential(double y) const {
-    return problem.H0 * ((problem.domain == Domain::box ? problem.Ly : 0.0) - y);
+  double applied_potential(double at_y) const {
+    return problem.H0 * ((problem.domain == Domain::box ? problem.Ly : 0.0) - at_y);
   }
 
   void observables(SolveResult& r);
@@ -112,7 +114,14 @@ Solver::Solver(const Problem& problem, SolverOptions options) : impl_(std::make_
   m.options = options;
   m.scheduler =
       options.scheduler ? options.scheduler : std::make_shared<engine::Scheduler>(options.threads);
-  m.tolerance = options.tolerance > 0 ? options.tolerance : 0.1 * options.accuracy;
+  // GMRES's residual is relative to the whole right-hand side, while the force on one
+  // particle answers to the residual on that particle, which can hold all of it: a tenth
+  // of the accuracy per particle is accuracy / (10 sqrt(M)) overall. (At 1e-4 without
+  // the sqrt(M), 1024 random particles had forces off by 6.5e-4.)
+  const double particles = std::max<double>(1.0, double(problem.particles.size()));
+  m.tolerance = options.tolerance > 0
+                    ? options.tolerance
+                    : std::max(1e-13, 0.1 * options.accuracy / std::sqrt(particles));
   m.eps_fmm = std::clamp(0.1 * std::min(m.tolerance, options.accuracy), 1e-14, 1e-3);
   m.eps_near = std::clamp(1e-2 * std::min(m.tolerance, options.accuracy), 1e-15, 1e-4);
   m.scheduler->execute([&] {
@@ -136,6 +145,12 @@ Solver::Solver(const Problem& problem, SolverOptions options) : impl_(std::make_
     t0 = clock::now();
     m.near_matrix = assemble_near_matrix(m.mesh, m.near);
     m.setup.near_field = seconds_since(t0);
+    t0 = clock::now();
+    if (options.cluster_gap > 0 && m.mesh.particle_nodes)
+      m.preconditioner = std::make_unique<ClusterPreconditioner>(
+          problem, m.mesh, m.near_matrix,
+          ClusterOptions{.gap = options.cluster_gap, .max_particles = options.cluster_size});
+    m.setup.preconditioner = seconds_since(t0);
   });
 }
 
@@ -151,6 +166,10 @@ SolveResult Solver::solve(std::span<const double> warm_start) {
   r.unknowns = n;
   r.nodes_per_particle = m.mesh.nodes_per_particle;
   r.error_estimate = m.mesh.error_estimate;
+  if (m.preconditioner) {
+    r.clusters = m.preconditioner->clusters();
+    r.largest_cluster = m.preconditioner->largest_cluster();
+  }
   r.times = m.setup;
   m.scheduler->execute([&] {
     auto t0 = clock::now();
@@ -158,10 +177,14 @@ SolveResult Solver::solve(std::span<const double> warm_start) {
     const auto b = m.rhs();
     m.density.assign(n, 0.0);
     if (!warm_start.empty()) std::copy(warm_start.begin(), warm_start.end(), m.density.begin());
-    const auto res = gmres([&](auto in, auto out) { m.matvec(in, out); }, {}, b, m.density,
-                           {.tolerance = m.tolerance,
-                            .max_iterations = m.options.max_iterations,
-                            .restart = m.options.restart});
+    LinearMap precondition;
+    if (m.preconditioner && m.preconditioner->clusters())
+      precondition = [&](auto in, auto out) { m.preconditioner->apply(in, out); };
+    const auto res =
+        gmres([&](auto in, auto out) { m.matvec(in, out); }, precondition, b, m.density,
+              {.tolerance = m.tolerance,
+               .max_iterations = m.options.max_iterations,
+               .restart = m.options.restart});
     r.gmres_iterations = res.iterations;
     r.residual = res.residual;
     r.converged = res.converged;

@@ -41,8 +41,12 @@ struct SolverOptions {
   /// Target relative accuracy of the forces; sets resolution, FMM accuracy and, when
   /// `tolerance` is 0, the GMRES tolerance.
   double accuracy = 1e-6;
-  /// GMRES relative residual; 0: accuracy / 10.
+  /// GMRES relative residual; 0: accuracy / (10 sqrt(particles)).
   double tolerance = 0;
+  /// Block-Jacobi over clusters of particles closer than `cluster_gap` radii (at most
+  /// `cluster_size` particles each); cluster_gap = 0 turns it off.
+  double cluster_gap = 0.25;
+  int cluster_size = 8;
   int max_iterations = 1000;
   int restart = 200;
   /// Worker threads; 0: all cores. Ignored when `scheduler` is given.
@@ -54,13 +58,16 @@ using Vec2 = std::array<double, 2>;
 
 /// Seconds spent in the stages of one solve.
 struct SolveTimes {
-  double discretize = 0;   ///< nodes, panels, neighbour search
-  double fmm_setup = 0;    ///< tree, interaction lists, task graph
-  double near_field = 0;   ///< assembly of the exact near-field corrections
-  double gmres = 0;        ///< the iteration, matvecs included
-  double matvec = 0;       ///< of which: FMM evaluations and near-field products
-  double observables = 0;  ///< forces, dipoles, mu_eff
-  double total() const { return discretize + fmm_setup + near_field + gmres + observables; }
+  double discretize = 0;      ///< nodes, panels, neighbour search
+  double fmm_setup = 0;       ///< tree, interaction lists, task graph
+  double near_field = 0;      ///< assembly of the exact near-field corrections
+  double preconditioner = 0;  ///< cluster blocks: assembly and factorisation
+  double gmres = 0;           ///< the iteration, matvecs included
+  double matvec = 0;          ///< of which: FMM evaluations and near-field products
+  double observables = 0;     ///< forces, dipoles, mu_eff
+  double total() const {
+    return discretize + fmm_setup + near_field + preconditioner + gmres + observables;
+  }
 };
 
 struct SolveResult {
@@ -74,6 +81,8 @@ struct SolveResult {
   std::vector<Vec2> forces_stress;  ///< SPEC §3.1 Maxwell stress on the fluid side
   std::vector<Vec2> dipoles;        ///< m_k = \oint (q - X_k) eta_k ds
   std::vector<int> nodes_per_particle;
+  std::size_t clusters = 0;         ///< preconditioner blocks (two particles or more)
+  std::size_t largest_cluster = 0;  ///< particles in the largest block
   /// A priori estimate of the relative discretization error of the forces (fourier:
   /// from the decay rate of the densities set by each particle's gap).
   double error_estimate = 0;

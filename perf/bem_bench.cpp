@@ -52,7 +52,7 @@ int main(int argc, char** argv) {
   int count = 170, threads = 1, repeat = 3;
   double accuracy = 1e-4, gap = 0.04, mu_r = 2000;
   unsigned seed = 1;
-  double tolerance = 0;
+  double tolerance = 0, cluster_gap = 0.25;
   bool reference = false;
   std::string disc = "fourier";
   app.add_option("--count", count, "particles");
@@ -63,6 +63,7 @@ int main(int argc, char** argv) {
   app.add_option("--mu-r", mu_r, "relative permeability");
   app.add_option("--seed", seed, "placement seed");
   app.add_option("--discretization", disc, "fourier | panel");
+  app.add_option("--cluster-gap", cluster_gap, "preconditioner clusters (0: none)");
   app.add_option("--tolerance", tolerance, "GMRES tolerance (0: the solver's default)");
   app.add_flag("--reference", reference,
                "also solve at accuracy/1000 (fourier) and report the force error against it");
@@ -77,6 +78,7 @@ int main(int argc, char** argv) {
     mrf::bem::Solver solver(problem, {.discretization = mrf::bem::parse_discretization(disc),
                                       .accuracy = accuracy,
                                       .tolerance = tolerance,
+                                      .cluster_gap = cluster_gap,
                                       .scheduler = sched});
     setup.push_back(since(t0));
     t0 = clock_type::now();
@@ -106,6 +108,9 @@ int main(int argc, char** argv) {
       {"nodes_per_particle_min", nmin},
       {"nodes_per_particle_max", nmax},
       {"gmres_iterations", last.gmres_iterations},
+      {"cluster_gap", cluster_gap},
+      {"clusters", last.clusters},
+      {"largest_cluster", last.largest_cluster},
       {"residual", last.residual},
       {"mu_eff", *last.mu_eff},
       {"mu_eff_flux", *last.mu_eff_flux},
@@ -121,6 +126,7 @@ int main(int argc, char** argv) {
        {{"discretize", last.times.discretize},
         {"fmm_setup", last.times.fmm_setup},
         {"near_field", last.times.near_field},
+        {"preconditioner", last.times.preconditioner},
         {"gmres", last.times.gmres},
         {"matvec", last.times.matvec},
         {"observables", last.times.observables}}}};

@@ -131,3 +131,21 @@ TEST_CASE("virtual work: the force is the derivative of the co-energy (SPEC §3.
     }
   }
 }
+
+TEST_CASE("cluster preconditioner: a chain within one block converges at once, same answer") {
+  Problem p{.domain = Domain::free_space, .H0 = 1};
+  for (int i = 0; i < 8; ++i)
+    p.particles.push_back({.x = 0.013 * i, .y = i * 2.04, .radius = 1, .mu_r = 2000});
+  const auto plain = Solver(p, {.accuracy = 1e-8, .cluster_gap = 0, .threads = 2}).solve();
+  const auto pre = Solver(p, {.accuracy = 1e-8, .threads = 2}).solve();
+  CHECK(pre.clusters == 1);
+  CHECK(pre.largest_cluster == 8);
+  CHECK(plain.clusters == 0);
+  CHECK(pre.gmres_iterations <= 2);
+  CHECK(plain.gmres_iterations > 10);
+  double fmax = 0;
+  for (const auto& f : plain.forces) fmax = std::max(fmax, std::hypot(f[0], f[1]));
+  for (std::size_t k = 0; k < p.particles.size(); ++k)
+    for (int c = 0; c < 2; ++c)
+      CHECK(std::abs(pre.forces[k][c] - plain.forces[k][c]) < 1e-8 * fmax);
+}

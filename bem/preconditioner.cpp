@@ -1,0 +1,132 @@
+#include <oneapi/tbb/parallel_for.h>
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <cmath>
+#include <mrfluid/bem/preconditioner.hpp>
+#include <numbers>
+#include <numeric>
+
+namespace mrf::bem {
+
+struct ClusterPreconditioner::Impl {
+  struct Block {
+    std::vector<std::size_t> members;   // particles, ascending
+    std::vector<std::size_t> offset;    // first block row of each member
+    std::vector<std::size_t> unknowns;  // rows / columns of the operator, ascending
+    Eigen::PartialPivLU<Eigen::MatrixXd> lu;
+  };
+  std::vector<Block> blocks;
+  std::size_t largest = 0, covered = 0;
+};
+
+namespace {
+
+// Union-find that never lets a set grow past `cap`.
+struct Clusters {
+  std::vector<std::size_t> parent, size;
+  explicit Clusters(std::size_t n) : parent(n), size(n, 1) {
+    std::iota(parent.begin(), parent.end(), std::size_t{0});
+  }
+  std::size_t find(std::size_t i) {
+    while (parent[i] != i) i = parent[i] = parent[parent[i]];
+    return i;
+  }
+  void join(std::size_t a, std::size_t b, std::size_t cap) {
+    a = find(a), b = find(b);
+    if (a == b || size[a] + size[b] > cap) return;
+    if (size[a] < size[b]) std::swap(a, b);
+    parent[b] = a, size[a] += size[b];
+  }
+};
+
+}  // namespace
+
+ClusterPreconditioner::ClusterPreconditioner(const Problem& problem, const BoundaryMesh& mesh,
+                                             const NearMatrix& A, ClusterOptions options)
+    : impl_(std::make_unique<Impl>()) {
+  const std::size_t M = problem.particles.size();
+  auto pairs = close_pairs(problem, options.gap);
+  std::stable_sort(pairs.begin(), pairs.end(),
+                   [](const ClosePair& a, const ClosePair& b) { return a.gap < b.gap; });
+  Clusters sets(M);
+  for (const auto& p : pairs) sets.join(p.k, p.l, std::size_t(std::max(1, options.max_particles)));
+  std::vector<std::vector<std::size_t>> members(M);
+  for (std::size_t k = 0; k < M; ++k) members[sets.find(k)].push_back(k);
+  for (auto& m : members) {
+    if (m.size() < 2) continue;
+    Impl::Block b;
+    b.members = m;
+    for (auto k : m) {
+      b.offset.push_back(b.unknowns.size());
+      for (auto t = mesh.particle_begin[k]; t < mesh.particle_begin[k + 1]; ++t)
+        b.unknowns.push_back(t);
+    }
+    impl_->largest = std::max(impl_->largest, m.size());
+    impl_->covered += b.unknowns.size();
+    impl_->blocks.push_back(std::move(b));
+  }
+  // Each block: the matvec's own arithmetic restricted to the cluster (SPEC §2.2 rows
+  // eta - 2 lambda n . grad phi): point sums of the FMM plus the sparse corrections,
+  // between different particles only. A particle's coupling to itself is K' = mean/2,
+  // which gives its mean mode the eigenvalue 1 - lambda (1e-3 at mu_r = 2000); inverting
+  // that would blow residual-sized means up a thousandfold, and a mean is a net charge
+  // the applied field pulls on. Left out, the mean mode keeps eigenvalue ~1 here.
+  constexpr double inv_2pi = 0.5 / std::numbers::pi;
+  tbb::parallel_for(std::size_t{0}, impl_->blocks.size(), [&](std::size_t bi) {
+    auto& b = impl_->blocks[bi];
+    const std::size_t n = b.unknowns.size();
+    // Block column of operator column c, or n if c lies outside the cluster.
+    auto local = [&](std::size_t c) {
+      const int k = mesh.owner[c];
+      for (std::size_t m = 0; k >= 0 && m < b.members.size(); ++m)
+        if (b.members[m] == std::size_t(k))
+          return b.offset[m] + (c - mesh.particle_begin[std::size_t(k)]);
+      return n;
+    };
+    Eigen::MatrixXd K = Eigen::MatrixXd::Zero(n, n);
+    for (std::size_t i = 0; i < n; ++i) {
+      const std::size_t t = b.unknowns[i];
+      for (std::size_t j = 0; j < n; ++j) {
+        const std::size_t s = b.unknowns[j];
+        if (mesh.owner[s] == mesh.owner[t]) continue;
+        K(i, j) = inv_2pi * mesh.ds[s] * (mesh.nu[t] / (mesh.z[t] - mesh.z[s])).real();
+      }
+      for (std::uint32_t e = A.row[t]; e < A.row[t + 1]; ++e)
+        for (std::uint32_t c = 0; c < A.col_count[e]; ++c)
+          if (const std::size_t j = local(A.col_begin[e] + c);
+              j < n && mesh.owner[A.col_begin[e] + c] != mesh.owner[t])
+            K(i, j) += A.values[A.value_offset[e] + c];
+      K.row(i) *= -2 * mesh.contrast[t];
+      K(i, i) += 1;
+    }
+    b.lu.compute(K);
+  });
+}
+
+ClusterPreconditioner::~ClusterPreconditioner() = default;
+ClusterPreconditioner::ClusterPreconditioner(ClusterPreconditioner&&) noexcept = default;
+ClusterPreconditioner& ClusterPreconditioner::operator=(ClusterPreconditioner&&) noexcept = default;
+
+void ClusterPreconditioner::apply(std::span<const double> in, std::span<double> out) const {
+  std::copy(in.begin(), in.end(), out.begin());
+  tbb::parallel_for(std::size_t{0}, impl_->blocks.size(), [&](std::size_t bi) {
+    const auto& b = impl_->blocks[bi];
+    Eigen::VectorXd x(b.unknowns.size());
+    for (std::size_t i = 0; i < b.unknowns.size(); ++i) x[i] = in[b.unknowns[i]];
+    const Eigen::VectorXd y = b.lu.solve(x);
+    for (std::size_t i = 0; i < b.unknowns.size(); ++i) out[b.unknowns[i]] = y[i];
+  });
+}
+
+std::size_t ClusterPreconditioner::clusters() const {
+  return impl_->blocks.size();
+}
+std::size_t ClusterPreconditioner::largest_cluster() const {
+  return impl_->largest;
+}
+std::size_t ClusterPreconditioner::unknowns_covered() const {
+  return impl_->covered;
+}
+
+}  // namespace mrf::bem
