@@ -26,3 +26,4 @@ mrfluid_test(test_io_config io/test_config.cpp)
 add_subdirectory(io)  # test_io_config's data paths; end-to-end tests of the mrfluid command
 mrfluid_test(test_bem_two_disks bem/test_two_disks.cpp)
 mrfluid_test(test_bem_box bem/test_box.cpp)
+mrfluid_test(test_dynamics dynamics/test_dynamics.cpp)

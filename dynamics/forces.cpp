@@ -1,0 +1,183 @@
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <complex>
+#include <limits>
+#include <mrfluid/dynamics/forces.hpp>
+#include <numeric>
+
+namespace mrf::dynamics {
+namespace {
+
+using complex = std::complex<double>;
+
+struct Wall {
+  double gap;
+  complex n;  // the wall's outward normal
+};
+
+// The four walls of the box as seen from particle p.
+std::array<Wall, 4> walls(const bem::Problem& pr, const bem::Particle& p) {
+  return {{{p.x - p.radius, {-1, 0}},
+           {pr.Lx - p.x - p.radius, {1, 0}},
+           {p.y - p.radius, {0, -1}},
+           {pr.Ly - p.y - p.radius, {0, 1}}}};
+}
+
+Wall nearest_wall(const bem::Problem& pr, const bem::Particle& p) {
+  const auto w = walls(pr, p);
+  return *std::min_element(w.begin(), w.end(),
+                           [](const Wall& a, const Wall& b) { return a.gap < b.gap; });
+}
+
+template <class F>
+void for_each_wall_contact(const bem::Problem& pr, double reach, F&& f) {
+  if (pr.domain != bem::Domain::box) return;
+  for (std::size_t k = 0; k < pr.particles.size(); ++k)
+    for (const auto& wall : walls(pr, pr.particles[k]))
+      if (wall.gap < reach) f(k, wall);
+}
+
+complex centre(const bem::Particle& p) {
+  return {p.x, p.y};
+}
+
+}  // namespace
+
+double Repulsion::cutoff() const {
+  return std::log(1e16) / beta;
+}
+
+double add_repulsion(const bem::Problem& p, const Repulsion& rep, std::span<Vec2> forces) {
+  double U = 0;
+  for (const auto& c : bem::close_pairs(p, rep.cutoff())) {
+    const complex d = centre(p.particles[c.l]) - centre(p.particles[c.k]);
+    const complex r = d / std::abs(d);
+    const double e = rep.A * std::exp(-rep.beta * c.gap);
+    forces[c.k][0] -= e * r.real(), forces[c.k][1] -= e * r.imag();
+    forces[c.l][0] += e * r.real(), forces[c.l][1] += e * r.imag();
+    U += e / rep.beta;
+  }
+  // Only the nearest wall acts (SPEC §4.1).
+  if (p.domain == bem::Domain::box)
+    for (std::size_t k = 0; k < p.particles.size(); ++k) {
+      const Wall w = nearest_wall(p, p.particles[k]);
+      if (w.gap >= rep.cutoff()) continue;
+      const double e = rep.A * std::exp(-rep.beta * w.gap);
+      forces[k][0] -= e * w.n.real(), forces[k][1] -= e * w.n.imag();
+      U += e / rep.beta;
+    }
+  return U;
+}
+
+double min_gap(const bem::Problem& p) {
+  const auto gaps = bem::surface_gaps(p);
+  double g = std::numeric_limits<double>::infinity();
+  for (double x : gaps) g = std::min(g, x);
+  return g;
+}
+
+Contacts find_contacts(const bem::Problem& p, double reach) {
+  Contacts c;
+  for (const auto& q : bem::close_pairs(p, reach)) c.pairs.emplace_back(q.k, q.l);
+  if (p.domain == bem::Domain::box)
+    for (std::size_t k = 0; k < p.particles.size(); ++k) {
+      const auto w = walls(p, p.particles[k]);
+      for (int i = 0; i < 4; ++i)
+        if (w[i].gap < reach) c.walls.emplace_back(k, i);
+    }
+  return c;
+}
+
+void project_velocities(const bem::Problem& p, const Contacts& c, std::span<Vec2> v) {
+  if (c.pairs.empty() && c.walls.empty()) return;
+  std::vector<complex> n(c.pairs.size()), nw(c.walls.size());
+  for (std::size_t i = 0; i < c.pairs.size(); ++i) {
+    const complex d =
+        centre(p.particles[c.pairs[i].second]) - centre(p.particles[c.pairs[i].first]);
+    n[i] = d / std::abs(d);
+  }
+  for (std::size_t i = 0; i < c.walls.size(); ++i)
+    nw[i] = walls(p, p.particles[c.walls[i].first])[c.walls[i].second].n;
+  // Gauss-Seidel over the contacts: each sweep removes the approach of every contact
+  // given the others; chains of contacts need several sweeps.
+  for (int sweep = 0; sweep < 200; ++sweep) {
+    double worst = 0;
+    for (std::size_t i = 0; i < c.pairs.size(); ++i) {
+      const auto [k, l] = c.pairs[i];
+      const double approach = (v[l][0] - v[k][0]) * n[i].real() + (v[l][1] - v[k][1]) * n[i].imag();
+      if (approach >= 0) continue;
+      worst = std::max(worst, -approach);
+      const double half = 0.5 * approach;  // equal and opposite
+      v[k][0] += half * n[i].real(), v[k][1] += half * n[i].imag();
+      v[l][0] -= half * n[i].real(), v[l][1] -= half * n[i].imag();
+    }
+    for (std::size_t i = 0; i < c.walls.size(); ++i) {
+      const std::size_t k = c.walls[i].first;
+      const double into = v[k][0] * nw[i].real() + v[k][1] * nw[i].imag();
+      if (into <= 0) continue;
+      worst = std::max(worst, into);
+      v[k][0] -= into * nw[i].real(), v[k][1] -= into * nw[i].imag();
+    }
+    if (worst == 0) break;
+  }
+}
+
+double project_positions(bem::Problem& p, double gap_min) {
+  double moved = 0;
+  for (int sweep = 0; sweep < 200; ++sweep) {
+    double worst = 0;
+    for (const auto& c : bem::close_pairs(p, gap_min)) {
+      auto& a = p.particles[c.k];
+      auto& b = p.particles[c.l];
+      const complex d = centre(b) - centre(a);
+      const complex n = d / std::abs(d);
+      const double push = 0.5 * (gap_min - c.gap) * (1 + 1e-12) + 1e-15;
+      a.x -= push * n.real(), a.y -= push * n.imag();
+      b.x += push * n.real(), b.y += push * n.imag();
+      worst = std::max(worst, push);
+    }
+    for_each_wall_contact(p, gap_min, [&](std::size_t k, const Wall& w) {
+      auto& a = p.particles[k];
+      const double push = (gap_min - w.gap) * (1 + 1e-12) + 1e-15;
+      a.x -= push * w.n.real(), a.y -= push * w.n.imag();
+      worst = std::max(worst, push);
+    });
+    moved = std::max(moved, worst);
+    if (worst == 0) break;
+  }
+  return moved;
+}
+
+ChainStatistics chain_statistics(const bem::Problem& p, double bond) {
+  const std::size_t M = p.particles.size();
+  ChainStatistics s;
+  std::vector<std::size_t> parent(M);
+  std::iota(parent.begin(), parent.end(), std::size_t{0});
+  auto find = [&](std::size_t i) {
+    while (parent[i] != i) i = parent[i] = parent[parent[i]];
+    return i;
+  };
+  const auto pairs = bem::close_pairs(p, bond);
+  double cos2 = 0;
+  for (const auto& c : pairs) {
+    parent[find(c.k)] = find(c.l);
+    const complex d = centre(p.particles[c.l]) - centre(p.particles[c.k]);
+    cos2 += std::norm(d.imag()) / std::norm(d);
+  }
+  s.bond_orientation = pairs.empty() ? 0 : cos2 / pairs.size();
+  s.id.assign(M, -1);
+  std::vector<int> size;
+  for (std::size_t k = 0; k < M; ++k) {
+    const std::size_t r = find(k);
+    if (s.id[r] < 0) s.id[r] = int(size.size()), size.push_back(0);
+    s.id[k] = s.id[r];
+    ++size[s.id[k]];
+  }
+  s.clusters = int(size.size());
+  s.mean_size = M ? double(M) / size.size() : 0;
+  s.largest = size.empty() ? 0 : *std::max_element(size.begin(), size.end());
+  return s;
+}
+
+}  // namespace mrf::dynamics

@@ -1,0 +1,53 @@
+#pragma once
+// The non-magnetic forces of SPEC §4.1 and the hard-sphere rule of §4.3, on plain
+// arrays of positions (reduced units: lengths R, forces mu0 H0^2 R).
+#include <mrfluid/bem/problem.hpp>
+#include <mrfluid/bem/solver.hpp>
+#include <span>
+#include <vector>
+
+namespace mrf::dynamics {
+
+using bem::Vec2;
+
+struct Repulsion {
+  double A = 1, beta = 40;
+  /// Gap beyond which exp(-beta d) is below 1e-16 of A: pairs further apart are skipped.
+  double cutoff() const;
+};
+
+/// F_rep,k = -A sum_l exp(-beta d_kl) r_kl - A exp(-beta d_wall) n_wall (SPEC §4.1), added
+/// to `forces`; returns U_rep = (A / beta) [sum_{k<l} exp(-beta d_kl) + sum_k exp(-beta d_k^wall)]
+/// (SPEC §4.4). Walls only for a box. O(N) with a cell list.
+double add_repulsion(const bem::Problem& p, const Repulsion& rep, std::span<Vec2> forces);
+
+/// The smallest surface gap, particle-particle or particle-wall (infinity if none).
+double min_gap(const bem::Problem& p);
+
+/// Pairs of particles, and particles and walls (0..3: left, right, bottom, top), in contact.
+struct Contacts {
+  std::vector<std::pair<std::size_t, std::size_t>> pairs;
+  std::vector<std::pair<std::size_t, int>> walls;
+};
+/// Every pair closer than `reach`, every particle closer than `reach` to a wall.
+Contacts find_contacts(const bem::Problem& p, double reach);
+
+/// Hard-sphere rule on velocities: for every contact the approaching normal component of
+/// the relative velocity is removed (Gauss-Seidel sweeps until none approaches), so
+/// particles in contact slide but do not close in (SPEC §4.3). Normals are taken at p.
+void project_velocities(const bem::Problem& p, const Contacts& contacts, std::span<Vec2> velocity);
+
+/// Hard-sphere rule on positions: pushes pairs (symmetrically) and particles off walls
+/// until every gap is at least gap_min; returns the largest displacement applied.
+double project_positions(bem::Problem& p, double gap_min);
+
+/// Clusters of particles whose gaps are below `bond`: id per particle, and per-bond
+/// orientation cos^2 against the field (y) averaged (0 if there are no bonds).
+struct ChainStatistics {
+  std::vector<int> id;
+  int clusters = 0;
+  double mean_size = 0, largest = 0, bond_orientation = 0;
+};
+ChainStatistics chain_statistics(const bem::Problem& p, double bond);
+
+}  // namespace mrf::dynamics

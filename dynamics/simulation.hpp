@@ -1,0 +1,94 @@
+#pragma once
+// Overdamped particle dynamics of SPEC §4: dX_k/dt = F_mag,k + F_rep,k in reduced units
+// (lengths R, forces mu0 H0^2 R, time tau = 4 pi eta_c / (mu0 H0^2 log(7.4/Re))), the
+// magnetic forces from a full boundary-integral solve at every force evaluation, an
+// adaptive embedded Runge-Kutta pair with error control, and the hard-sphere rule that no
+// gap falls below gap_min after an accepted step (SPEC §4.3, docs/dynamics.md).
+//
+//   mrf::dynamics::Simulation sim(problem, {.accuracy = 1e-4}, {.t_end = 100});
+//   sim.run([](const auto& s, const mrf::dynamics::Observables& o) { /* output */ });
+#include <functional>
+#include <memory>
+#include <mrfluid/bem/problem.hpp>
+#include <mrfluid/bem/solver.hpp>
+#include <span>
+#include <vector>
+
+namespace mrf::dynamics {
+
+struct DynamicsOptions {
+  double t_end = 100;       ///< reduced time (tau)
+  double gap_min = 0.04;    ///< hard-sphere gap, in R (particle-particle and wall)
+  double tolerance = 1e-3;  ///< local error per step, in R (max over particles)
+  double dt_max = 1.0;      ///< largest step, tau
+  double dt_initial = 0;    ///< first step; 0: from the initial speeds
+  double repulsion_A = 1;   ///< SPEC §4.1, force unit mu0 H0^2 R
+  double repulsion_beta = 40;
+  long max_steps = 10000000;
+};
+
+/// What is measured after every accepted step (SPEC §5, issue 4), reduced units.
+struct Observables {
+  long step = 0;                       ///< accepted steps so far
+  long rejected = 0;                   ///< rejected steps so far
+  double t = 0, dt = 0;                ///< time reached and the step that reached it
+  double mu_eff = 1, mu_eff_flux = 1;  ///< box only (1 in free space)
+  /// 1/2 Vbar^2 with Vbar = mean |X(t) - X(t - dt)| / dt: multiply by the particle mass
+  /// per unit length rho_p pi R^2 and (R/tau)^2 for SI (SPEC §5).
+  double kinetic_energy = 0;
+  double min_gap = 0;        ///< smallest surface gap, particles and walls, R
+  double lyapunov = 0;       ///< L = W - U_rep (SPEC §4.4)
+  int gmres_iterations = 0;  ///< of the accepted state's solve
+  double gmres_residual = 0;
+  double wall_seconds = 0;  ///< since the start of the run
+  int clusters = 0;         ///< of particles within gap_min + 0.05 R (singletons count)
+  double mean_cluster = 0, largest_cluster = 0;
+  double bond_orientation = 0;  ///< mean cos^2 of bonds against the field (1: all along)
+};
+
+/// The state a checkpoint needs to continue exactly (with the configuration).
+struct State {
+  double t = 0, dt = 0;
+  long step = 0, rejected = 0;
+  std::vector<bem::Vec2> positions;
+  std::vector<double> densities;      ///< last solve's, for the warm start
+  std::vector<bem::Vec2> velocities;  ///< at the state (first stage of the next step)
+};
+
+class Simulation {
+ public:
+  Simulation(const bem::Problem& initial, bem::SolverOptions solver, DynamicsOptions options);
+  ~Simulation();
+  Simulation(const Simulation&) = delete;
+  Simulation& operator=(const Simulation&) = delete;
+
+  /// Takes one accepted step (retrying rejected ones) and returns its observables.
+  const Observables& step();
+  bool done() const;
+  /// Steps until t_end, calling on_step after every accepted step.
+  void run(const std::function<void(const Simulation&, const Observables&)>& on_step = {});
+
+  const Observables& observables() const;  ///< of the current state
+  const bem::Problem& problem() const;     ///< current positions
+  std::span<const bem::Vec2> magnetic_forces() const;
+  std::span<const bem::Vec2> dipoles() const;
+  /// Cluster (chain) index of every particle, as in Observables::clusters.
+  std::span<const int> cluster_id() const;
+
+  State state() const;
+  /// Continues from a saved state (positions, time, step size, last densities).
+  void restore(const State& state);
+
+  struct Impl;
+
+ private:
+  std::unique_ptr<Impl> impl_;
+};
+
+/// Uniformly random, non-overlapping placement (random sequential addition) of `count`
+/// particles in [0, Lx] x [0, Ly], gaps >= gap to each other and the walls, from `seed`.
+/// Throws std::invalid_argument naming the count if they do not fit.
+std::vector<bem::Particle> random_placement(double Lx, double Ly, int count, double radius,
+                                            double mu_r, double gap, unsigned long seed);
+
+}  // namespace mrf::dynamics

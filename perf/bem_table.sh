@@ -1,0 +1,15 @@
+#!/usr/bin/env bash
+# The bem tables of perf/RESULTS.md: solves of random seed-box configurations
+# (build/bin/bem_bench), then GMRES iterations against minimum gap and contrast.
+set -euo pipefail
+B=${B:-build/bin/bem_bench}
+out=${1:-perf/results}
+mkdir -p "$out"
+: > "$out/bem_table.jsonl"
+for n in 170 1024; do for acc in 1e-4 1e-6; do for t in 1 2; do
+  "$B" --count $n --accuracy $acc --threads $t --repeat 3 --reference >> "$out/bem_table.jsonl"
+done; done; done
+: > "$out/bem_iterations.jsonl"
+for gap in 0.04 0.1 0.5; do for mu in 10 100 2000; do for cg in 0 0.25; do
+  "$B" --count 1024 --accuracy 1e-4 --gap $gap --mu-r $mu --cluster-gap $cg --repeat 1 >> "$out/bem_iterations.jsonl"
+done; done; done

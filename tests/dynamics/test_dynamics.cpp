@@ -1,0 +1,134 @@
+// Particle dynamics (SPEC §4): the hard-sphere rule, the integrator's order, the
+// Lyapunov function, on cases small enough for CI.
+#include <doctest/doctest.h>
+
+#include <cmath>
+#include <mrfluid/dynamics/forces.hpp>
+#include <mrfluid/dynamics/simulation.hpp>
+#include <numbers>
+
+using namespace mrf;
+using dynamics::DynamicsOptions;
+using dynamics::Simulation;
+
+namespace {
+
+bem::Problem free_pair(double gap, bool along, double mu_r = 100) {
+  bem::Particle a{.x = 0, .y = 0, .radius = 1, .mu_r = mu_r}, b = a;
+  (along ? b.y : b.x) = 2 + gap;
+  return {.domain = bem::Domain::free_space, .H0 = 1, .particles = {a, b}};
+}
+
+double pair_gap(const bem::Problem& p) {
+  return std::hypot(p.particles[1].x - p.particles[0].x, p.particles[1].y - p.particles[0].y) - 2;
+}
+
+const bem::SolverOptions fast{.accuracy = 1e-4, .threads = 2};
+
+}  // namespace
+
+TEST_CASE("two particles along the field close in and stop at gap_min; across they part") {
+  const DynamicsOptions o{.t_end = 4, .gap_min = 0.04, .tolerance = 1e-3};
+  Simulation along(free_pair(0.6, true), fast, o);
+  double smallest = 1e9, last_dt = 0;
+  along.run([&](const Simulation& s, const dynamics::Observables& obs) {
+    smallest = std::min(smallest, pair_gap(s.problem()));
+    CHECK(obs.min_gap >= o.gap_min * (1 - 1e-9));
+    last_dt = obs.dt;
+  });
+  CHECK(pair_gap(along.problem()) == doctest::Approx(0.04).epsilon(0.05));
+  CHECK(smallest >= 0.04 * (1 - 1e-9));
+  // Resting in contact does not make the step collapse.
+  CHECK(last_dt > 0.05);
+  CHECK(along.observables().step < 200);
+
+  Simulation across(free_pair(0.6, false), fast, o);
+  across.run();
+  CHECK(pair_gap(across.problem()) > 0.6 + 0.05);
+}
+
+TEST_CASE("a particle near a wall is held off it") {
+  bem::Problem p{.domain = bem::Domain::box,
+                 .Lx = 10,
+                 .Ly = 10,
+                 .H0 = 1,
+                 .particles = {{.x = 5, .y = 1.3, .radius = 1, .mu_r = 100}}};
+  const DynamicsOptions o{.t_end = 2, .gap_min = 0.04, .tolerance = 1e-3};
+  Simulation s(p, fast, o);
+  s.run([&](const Simulation&, const dynamics::Observables& obs) {
+    CHECK(obs.min_gap >= o.gap_min * (1 - 1e-9));
+  });
+  const double gap = s.problem().particles[0].y - 1;
+  CHECK(gap < 0.3);                 // it was pulled towards the wall ...
+  CHECK(gap >= 0.04 * (1 - 1e-9));  // ... and stopped at the hard-sphere gap or above
+}
+
+TEST_CASE("random configurations: no gap below gap_min, no collapsing steps") {
+  // The first 12 accepted steps of each: the fastest part of the run (chains forming
+  // from the random start), where the hard-sphere clamp is busiest.
+  for (auto [fraction, seed] : {std::pair{0.05, 1ul}, {0.2, 3ul}, {0.4, 1ul}, {0.4, 2ul}}) {
+    const double L = 14;
+    const int count = int(fraction * L * L / std::numbers::pi);
+    bem::Problem p{.domain = bem::Domain::box, .Lx = L, .Ly = L, .H0 = 1};
+    p.particles = dynamics::random_placement(L, L, count, 1, 2000, 0.04, seed);
+    const DynamicsOptions o{.t_end = 0.5, .gap_min = 0.04, .tolerance = 2e-3, .max_steps = 12};
+    Simulation s(p, {.accuracy = 1e-3, .threads = 2}, o);
+    double min_dt = 1e9;
+    s.run([&](const Simulation&, const dynamics::Observables& obs) {
+      CHECK(obs.min_gap >= o.gap_min * (1 - 1e-9));
+      // After the first steps, which grow from a cautious start.
+      if (obs.step > 5 && obs.t < o.t_end * (1 - 1e-9)) min_dt = std::min(min_dt, obs.dt);
+    });
+    CAPTURE(fraction);
+    CAPTURE(seed);
+    CHECK(min_dt > 3e-5);  // the floor stated in docs/dynamics.md
+    CHECK((s.observables().step == 12 || s.done()));
+  }
+}
+
+TEST_CASE("the integrator is third order (fixed steps, smooth 3-particle case)") {
+  bem::Problem p{.domain = bem::Domain::free_space,
+                 .H0 = 1,
+                 .particles = {{.x = 0, .y = 0, .radius = 1, .mu_r = 50},
+                               {.x = 1.5, .y = 2.6, .radius = 1, .mu_r = 50},
+                               {.x = -2.8, .y = 1.1, .radius = 1, .mu_r = 50}}};
+  auto final_positions = [&](double h) {
+    Simulation s(p, {.accuracy = 1e-10, .threads = 2},
+                 {.t_end = 1.6, .tolerance = 1e9, .dt_max = h, .dt_initial = h});
+    s.run();
+    return s.problem();
+  };
+  const auto ref = final_positions(0.025);
+  std::vector<double> err;
+  for (double h : {0.4, 0.2, 0.1}) {
+    const auto q = final_positions(h);
+    double e = 0;
+    for (std::size_t k = 0; k < 3; ++k)
+      e = std::max(e, std::hypot(q.particles[k].x - ref.particles[k].x,
+                                 q.particles[k].y - ref.particles[k].y));
+    err.push_back(e);
+  }
+  for (std::size_t i = 1; i < err.size(); ++i) {
+    const double order = std::log2(err[i - 1] / err[i]);
+    CAPTURE(order);
+    CHECK(order > 2.6);
+  }
+}
+
+TEST_CASE("the Lyapunov function L = W - U_rep never decreases beyond the step error") {
+  const double L = 30;
+  bem::Problem p{.domain = bem::Domain::box, .Lx = L, .Ly = L, .H0 = 1};
+  p.particles = dynamics::random_placement(L, L, 50, 1, 2000, 0.04, 3);  // 5.6 %
+  Simulation s(p, {.accuracy = 1e-4, .threads = 2},
+               {.t_end = 1.0, .tolerance = 1e-3, .max_steps = 12});
+  double last = s.observables().lyapunov, rise = 0, worst_drop = 0;
+  s.run([&](const Simulation&, const dynamics::Observables& o) {
+    if (o.lyapunov >= last)
+      rise += o.lyapunov - last;
+    else
+      worst_drop = std::max(worst_drop, last - o.lyapunov);
+    last = o.lyapunov;
+  });
+  CHECK(rise > 0);
+  CHECK(worst_drop < 1e-2 * rise);
+}
