@@ -69,10 +69,14 @@ void segment_weights(complex a, complex b, std::span<const double> t, std::span<
     // Further out the forward recurrence loses ~rho^k digits; a 64-point Gauss rule is
     // exact to rounding there (its error ~rho^{-128}).
     static const GaussLegendre g64 = gauss_legendre(64);
-    double P[max_q + 2];
+    static const std::vector<double> P64 = [] {  // P_k(t_i), k < max_q + 2, row i
+      std::vector<double> table(64 * (max_q + 2));
+      for (int i = 0; i < 64; ++i) legendre_values(g64.t[i], max_q + 2, &table[i * (max_q + 2)]);
+      return table;
+    }();
     for (int k = 1; k <= q + 1; ++k) Q[k] = dQ[k] = 0;
     for (int i = 0; i < 64; ++i) {
-      legendre_values(g64.t[i], q + 2, P);
+      const double* P = &P64[i * (max_q + 2)];
       const complex inv = 1.0 / (u - g64.t[i]);
       for (int k = 1; k <= q + 1; ++k) {
         Q[k] += g64.w[i] * P[k] * inv;

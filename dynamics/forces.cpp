@@ -77,14 +77,27 @@ double min_gap(const bem::Problem& p) {
   return g;
 }
 
-Contacts find_contacts(const bem::Problem& p, double reach) {
+Contacts find_contacts(const bem::Problem& p, double gap_min, double contact, double h,
+                       std::span<const Vec2> v) {
   Contacts c;
-  for (const auto& q : bem::close_pairs(p, reach)) c.pairs.emplace_back(q.k, q.l);
+  double vmax = 0;
+  for (const auto& x : v) vmax = std::max(vmax, std::hypot(x[0], x[1]));
+  auto speed = [&](std::size_t k) { return v.empty() ? 0.0 : std::hypot(v[k][0], v[k][1]); };
+  auto allow = [&](double gap) { return gap < contact || h <= 0 ? 0.0 : (gap - gap_min) / h; };
+  // Twice the distance the particles' speeds cover in the step, for the stages' changes.
+  for (const auto& q : bem::close_pairs(p, contact + 2 * h * vmax)) {
+    if (q.gap >= contact && q.gap - contact >= 2 * h * (speed(q.k) + speed(q.l))) continue;
+    c.pairs.emplace_back(q.k, q.l);
+    c.pair_allow.push_back(allow(q.gap));
+  }
   if (p.domain == bem::Domain::box)
     for (std::size_t k = 0; k < p.particles.size(); ++k) {
       const auto w = walls(p, p.particles[k]);
       for (int i = 0; i < 4; ++i)
-        if (w[i].gap < reach) c.walls.emplace_back(k, i);
+        if (w[i].gap < contact + 2 * h * speed(k)) {
+          c.walls.emplace_back(k, i);
+          c.wall_allow.push_back(allow(w[i].gap));
+        }
     }
   return c;
 }
@@ -105,7 +118,8 @@ void project_velocities(const bem::Problem& p, const Contacts& c, std::span<Vec2
     double worst = 0;
     for (std::size_t i = 0; i < c.pairs.size(); ++i) {
       const auto [k, l] = c.pairs[i];
-      const double approach = (v[l][0] - v[k][0]) * n[i].real() + (v[l][1] - v[k][1]) * n[i].imag();
+      const double approach =
+          (v[l][0] - v[k][0]) * n[i].real() + (v[l][1] - v[k][1]) * n[i].imag() + c.pair_allow[i];
       if (approach >= 0) continue;
       worst = std::max(worst, -approach);
       const double half = 0.5 * approach;  // equal and opposite
@@ -114,7 +128,7 @@ void project_velocities(const bem::Problem& p, const Contacts& c, std::span<Vec2
     }
     for (std::size_t i = 0; i < c.walls.size(); ++i) {
       const std::size_t k = c.walls[i].first;
-      const double into = v[k][0] * nw[i].real() + v[k][1] * nw[i].imag();
+      const double into = v[k][0] * nw[i].real() + v[k][1] * nw[i].imag() - c.wall_allow[i];
       if (into <= 0) continue;
       worst = std::max(worst, into);
       v[k][0] -= into * nw[i].real(), v[k][1] -= into * nw[i].imag();

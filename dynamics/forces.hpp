@@ -25,12 +25,19 @@ double add_repulsion(const bem::Problem& p, const Repulsion& rep, std::span<Vec2
 double min_gap(const bem::Problem& p);
 
 /// Pairs of particles, and particles and walls (0..3: left, right, bottom, top), in contact.
+/// Each contact may close in at most at its `allow` speed (0: touching).
 struct Contacts {
   std::vector<std::pair<std::size_t, std::size_t>> pairs;
   std::vector<std::pair<std::size_t, int>> walls;
+  std::vector<double> pair_allow, wall_allow;
 };
-/// Every pair closer than `reach`, every particle closer than `reach` to a wall.
-Contacts find_contacts(const bem::Problem& p, double reach);
+/// Contacts for a step of length h from p: pairs (and walls) closer than `contact` may
+/// not approach; those that their speeds `v` could bring together within the step may
+/// approach at (gap - gap_min) / h, so that the step ends with them at gap_min instead of
+/// through each other ("speculative" contacts: the step need not be cut to the moment of
+/// contact). h = 0 gives the touching contacts only.
+Contacts find_contacts(const bem::Problem& p, double gap_min, double contact, double h,
+                       std::span<const Vec2> v);
 
 /// Hard-sphere rule on velocities: for every contact the approaching normal component of
 /// the relative velocity is removed (Gauss-Seidel sweeps until none approaches), so

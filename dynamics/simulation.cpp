@@ -14,8 +14,9 @@ using clock_type = std::chrono::steady_clock;
 // One evaluation of the right-hand side dX/dt = F_mag + F_rep (SPEC §4.2) with the
 // hard-sphere projection, at one configuration.
 struct Evaluation {
-  bool ok = false;  // false: the configuration is not admissible (overlap, wall)
-  std::vector<Vec2> v;
+  bool ok = false;          // false: the configuration is not admissible (overlap, wall)
+  std::vector<Vec2> v;      // projected on the contacts it was evaluated with
+  std::vector<Vec2> v_raw;  // F_mag + F_rep before the projection
   bem::SolveResult solve;
   std::vector<double> densities;
   double U_rep = 0;
@@ -75,6 +76,7 @@ struct Simulation::Impl {
     }
     e.v = e.solve.forces;
     e.U_rep = add_repulsion(p, rep, e.v);
+    e.v_raw = e.v;
     project_velocities(p, contacts, e.v);
     e.ok = true;
     return e;
@@ -131,7 +133,7 @@ Simulation::Simulation(const bem::Problem& initial, bem::SolverOptions solver,
   // Start admissible: push particles closer than gap_min apart (a random placement or a
   // file may put them anywhere above contact).
   project_positions(m.problem, options.gap_min);
-  m.contacts = find_contacts(m.problem, m.contact());
+  m.contacts = find_contacts(m.problem, options.gap_min, m.contact(), 0, {});
   m.current = m.evaluate(m.problem);
   if (!m.current.ok) throw std::invalid_argument("initial configuration is not admissible");
   double vmax = 0;
@@ -153,9 +155,12 @@ const Observables& Simulation::step() {
   auto& m = *impl_;
   const DynamicsOptions& o = m.opt;
   const double floor = 1e-12 * o.t_end;
-  m.contacts = find_contacts(m.problem, m.contact());
   while (true) {
     const double h = std::min(m.dt, o.t_end - m.t);
+    // Every stage of this attempt sees the contacts of this step length.
+    m.contacts = find_contacts(m.problem, o.gap_min, m.contact(), h, m.current.v_raw);
+    std::vector<Vec2> k1 = m.current.v_raw;
+    project_velocities(m.problem, m.contacts, k1);
     auto reject = [&](double factor) {
       ++m.rejected;
       m.dt = h * factor;
@@ -163,7 +168,6 @@ const Observables& Simulation::step() {
         throw std::runtime_error("time step fell below " + std::to_string(floor) +
                                  " at t = " + std::to_string(m.t));
     };
-    const auto& k1 = m.current.v;
     const Evaluation s2 = m.evaluate(moved(m.problem, h, {{0.5, &k1}}));
     if (!s2.ok) {
       reject(0.25);
@@ -207,6 +211,7 @@ const Observables& Simulation::step() {
     m.t += h;
     ++m.step;
     m.dt = std::min(o.dt_max, h * std::clamp(factor, 0.2, 5.0));
+    m.contacts = find_contacts(m.problem, o.gap_min, m.contact(), 0, {});
     m.observe(h, before);
     return m.obs;
   }
@@ -237,7 +242,7 @@ std::span<const int> Simulation::cluster_id() const {
 
 State Simulation::state() const {
   const auto& m = *impl_;
-  State s{m.t, m.dt, m.step, m.rejected, {}, m.current.densities, m.current.v};
+  State s{m.t, m.dt, m.step, m.rejected, {}, m.current.densities, m.current.v_raw};
   for (const auto& p : m.problem.particles) s.positions.push_back({p.x, p.y});
   return s;
 }
@@ -252,13 +257,13 @@ void Simulation::restore(const State& s) {
     m.problem.particles[k].x = s.positions[k][0], m.problem.particles[k].y = s.positions[k][1];
   m.t = s.t, m.dt = s.dt, m.step = s.step, m.rejected = s.rejected;
   m.current.densities = s.densities;
-  m.contacts = find_contacts(m.problem, m.contact());
+  m.contacts = find_contacts(m.problem, m.opt.gap_min, m.contact(), 0, {});
   m.current = m.evaluate(m.problem);
   if (!m.current.ok)
     throw std::invalid_argument("restore: the saved configuration is not admissible");
   // The saved first stage makes the continued run take exactly the steps the
   // uninterrupted one would have.
-  if (s.velocities.size() == m.current.v.size()) m.current.v = s.velocities;
+  if (s.velocities.size() == m.current.v_raw.size()) m.current.v_raw = s.velocities;
   m.observe(0, m.problem);
   m.obs.dt = s.dt;
 }
