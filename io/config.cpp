@@ -1,12 +1,13 @@
 // Case file -> Case: parse the TOML, apply the overrides, check everything against the
-// schema (detail/case_table), then build the bem::Problem in reduced units (SPEC §4.2)
-// and the solver options, and finish with the geometric checks of bem::validate.
+// schema (detail/case_table), then build the bem::Problem in reduced units (SPEC §4.2),
+// the solver and dynamics options, and finish with the geometric checks of bem::validate.
 #include <fstream>
 #include <mrfluid/io/config.hpp>
 #include <mrfluid/io/detail/case_table.hpp>
 #include <mrfluid/io/detail/overrides.hpp>
 #include <mrfluid/io/positions_file.hpp>
 #include <mrfluid/io/schema.hpp>
+#include <mrfluid/io/units.hpp>
 #include <sstream>
 
 namespace mrf::io {
@@ -17,19 +18,33 @@ using detail::CaseTable;
 using detail::fail;
 
 // What a value in the file's units is divided by to give reduced units, per key: in si the
-// particle radius for lengths and H0 for the field; in reduced units 1.
+// particle radius for lengths, H0 for the field, tau for times, mu0 H0^2 R for forces; in
+// reduced units 1.
 struct Scales {
-  double length = 1, field = 1;
+  double length = 1, field = 1, time = 1, force = 1;
   double of(std::string_view path) const {
     switch (find_key(path)->dimension) {
       case Dimension::length:
         return length;
+      case Dimension::inverse_length:
+        return 1 / length;
       case Dimension::field:
         return field;
+      case Dimension::time:
+        return time;
+      case Dimension::force:
+        return force;
+      case Dimension::viscosity:  // SI constants: used as written
+      case Dimension::density:
       case Dimension::none:
         break;
     }
     return 1;
+  }
+  /// A number key in reduced units. A default is in reduced units already (schema.hpp), so
+  /// only a value given in the file is converted.
+  double reduced(const CaseTable& t, std::string_view path) const {
+    return t.has(path) ? t.number(path) / of(path) : t.number(path);
   }
 };
 
@@ -49,6 +64,22 @@ std::vector<detail::Pair> centres(const CaseTable& t) {
   return t.has("particles.positions") ? t.pairs("particles.positions") : read_centres_file(t);
 }
 
+// particles.count: uniformly random centres in the box with the hard-sphere gap, so the
+// dynamics starts from an admissible state.
+std::vector<bem::Particle> placed_at_random(const CaseTable& t, const Scales& s,
+                                            const bem::Problem& p, double radius, double mu_r) {
+  if (p.domain != bem::Domain::box)
+    fail(t.where("particles.count"),
+         "particles.count needs domain.kind = \"box\" (particles are placed in the box)");
+  try {
+    return dynamics::random_placement(p.Lx, p.Ly, t.integer("particles.count"), radius, mu_r,
+                                      s.reduced(t, "dynamics.gap_min"),
+                                      static_cast<unsigned long>(t.integer("particles.seed")));
+  } catch (const std::invalid_argument& e) {
+    t.bad("particles.count", e.what());
+  }
+}
+
 bem::Problem build_problem(const CaseTable& t, const Scales& s) {
   bem::Problem p;
   p.domain = t.text("domain.kind") == "box" ? bem::Domain::box : bem::Domain::free_space;
@@ -57,9 +88,13 @@ bem::Problem build_problem(const CaseTable& t, const Scales& s) {
     p.Lx = size[0] / s.of("domain.size");
     p.Ly = size[1] / s.of("domain.size");
   }
-  p.H0 = t.number("field.H0") / s.of("field.H0");
-  const double radius = t.number("particles.radius") / s.of("particles.radius");
+  p.H0 = s.reduced(t, "field.H0");
+  const double radius = s.reduced(t, "particles.radius");
   const double mu_r = t.number("particles.mu_r");
+  if (t.has("particles.count")) {
+    p.particles = placed_at_random(t, s, p, radius, mu_r);
+    return p;
+  }
   // Centres from a file are in the same units as particles.positions.
   const double length = s.of("particles.positions");
   for (const auto& [x, y] : centres(t))
@@ -82,20 +117,40 @@ bem::SolverOptions build_solver_options(const CaseTable& t) {
   return o;
 }
 
+dynamics::DynamicsOptions build_dynamics_options(const CaseTable& t, const Scales& s) {
+  dynamics::DynamicsOptions o;
+  o.t_end = t.has("dynamics.t_end") ? s.reduced(t, "dynamics.t_end") : 0;
+  o.gap_min = s.reduced(t, "dynamics.gap_min");
+  o.tolerance = s.reduced(t, "dynamics.tolerance");
+  o.dt_max = s.reduced(t, "dynamics.dt_max");
+  o.repulsion_A = s.reduced(t, "dynamics.repulsion_A");
+  o.repulsion_beta = s.reduced(t, "dynamics.repulsion_beta");
+  return o;
+}
+
 Case build_case(const CaseTable& t) {
   Case c;
   c.source = t.file();
+  c.reynolds = t.number("dynamics.reynolds");
+  c.viscosity_Pa_s = t.number("dynamics.viscosity");
+  c.particle_density_kg_m3 = t.number("dynamics.particle_density");
   Scales scales;
   if (t.text("units") == "si") {
     c.units = Case::Units::si;
     c.length_unit_m = scales.length = t.number("particles.radius");
     c.field_unit_A_per_m = scales.field = t.number("field.H0");
+    c.time_unit_s = scales.time = tau_seconds(c.viscosity_Pa_s, c.field_unit_A_per_m, c.reynolds);
+    scales.force = mu0 * scales.field * scales.field * scales.length;
   }
   c.problem = build_problem(t, scales);
   c.solver = build_solver_options(t);
-  std::ostringstream merged;
+  c.dynamics = build_dynamics_options(t, scales);
+  c.output.every = t.integer("output.every");
+  std::ostringstream merged, json;
   merged << t.root();
   c.merged_config = merged.str();
+  json << toml::json_formatter{t.root()};
+  c.merged_config_json = json.str();
   c.warnings = t.warnings();
   return c;
 }
@@ -103,7 +158,7 @@ Case build_case(const CaseTable& t) {
 }  // namespace
 
 Case parse_case(std::string_view toml_text, std::string_view source_name,
-                std::span<const std::string> overrides) {
+                std::span<const std::string> overrides, Purpose purpose) {
   const std::string file(source_name);
   toml::table root;
   try {
@@ -112,18 +167,19 @@ Case parse_case(std::string_view toml_text, std::string_view source_name,
     fail(detail::where(e.source(), file), "TOML syntax error: " + std::string(e.description()));
   }
   for (const std::string& text : overrides) detail::apply_override(root, text, file);
-  Case c = build_case(CaseTable(std::move(root), file));
+  Case c = build_case(CaseTable(std::move(root), file, purpose));
   validate_case(c);
   return c;
 }
 
-Case load_case(const std::filesystem::path& file, std::span<const std::string> overrides) {
+Case load_case(const std::filesystem::path& file, std::span<const std::string> overrides,
+               Purpose purpose) {
   std::ifstream in(file, std::ios::binary);
   if (!in || std::filesystem::is_directory(file))
     throw ConfigError(file.string() + ": cannot read the case file");
   std::ostringstream text;
   text << in.rdbuf();
-  return parse_case(text.str(), file.string(), overrides);
+  return parse_case(text.str(), file.string(), overrides, purpose);
 }
 
 void validate_case(const Case& c) {

@@ -1,6 +1,6 @@
-// The key table of the case file. Defaults of the [particles] and [solver] rows repeat
-// those of bem::Particle and bem::SolverOptions; tests/io/test_config.cpp checks that
-// they agree.
+// The key table of the case file. Defaults of the [particles], [solver] and [dynamics]
+// rows repeat those of bem::Particle, bem::SolverOptions and dynamics::DynamicsOptions;
+// tests/io/test_config.cpp checks that they agree.
 #include <algorithm>
 #include <array>
 #include <mrfluid/io/schema.hpp>
@@ -13,6 +13,10 @@ constexpr std::string_view kUnits[] = {"reduced", "si"};
 constexpr std::string_view kDomains[] = {"box", "free"};
 // Must match bem::parse_discretization (a test checks every name parses).
 constexpr std::string_view kDiscretizations[] = {"fourier", "panel"};
+// The three ways of giving the particles; each excludes the other two.
+constexpr std::string_view kNotPositions[] = {"particles.file", "particles.count"};
+constexpr std::string_view kNotFile[] = {"particles.positions", "particles.count"};
+constexpr std::string_view kNotCount[] = {"particles.positions", "particles.file"};
 
 using enum ValueType;
 
@@ -63,14 +67,28 @@ const KeySpec kSchema[] = {
      .dimension = Dimension::length,
      .meaning = "particle centres [[x, y], …]",
      .required = Required::either,
-     .excludes = "particles.file"},
+     .excludes = kNotPositions},
     {.path = "particles.file",
      .type = path,
      .dimension = Dimension::length,
      .meaning = "CSV file of particle centres, one x,y per line (see below); relative to the "
                 "case file's directory",
      .required = Required::either,
-     .excludes = "particles.positions"},
+     .excludes = kNotFile},
+    {.path = "particles.count",
+     .type = integer,
+     .range = Range::non_negative,
+     .meaning = "number of particles placed uniformly at random in the box (random sequential "
+                "addition, gaps >= dynamics.gap_min to each other and to the walls, from "
+                "particles.seed); box only",
+     .required = Required::either,
+     .excludes = kNotCount},
+    {.path = "particles.seed",
+     .type = integer,
+     .range = Range::non_negative,
+     .default_value = "1",
+     .meaning = "seed of the random placement of particles.count: the same seed gives the same "
+                "centres on every platform; unused without particles.count"},
 
     {.path = "solver.discretization",
      .type = string,
@@ -104,6 +122,77 @@ const KeySpec kSchema[] = {
      .range = Range::at_least_one,
      .default_value = "200",
      .meaning = "GMRES restart length (Krylov vectors kept)"},
+
+    // [dynamics]: SPEC §4. Defaults repeat those of dynamics::DynamicsOptions (a test
+    // checks); tau = 4 pi viscosity / (mu0 H0^2 log(7.4/reynolds)) is the time unit.
+    {.path = "dynamics.t_end",
+     .type = number,
+     .dimension = Dimension::time,
+     .range = Range::positive,
+     .meaning = "simulated time: the run ends at t = t_end, starting from t = 0 (seed: about "
+                "0.09 s)",
+     .required = Required::in_run},
+    {.path = "dynamics.gap_min",
+     .type = number,
+     .dimension = Dimension::length,
+     .range = Range::below_radius,
+     .default_value = "0.04",
+     .meaning = "hard-sphere rule: no gap between particles or to a wall falls below this after "
+                "a step (SPEC §4.3; seed: 4 % of R)"},
+    {.path = "dynamics.tolerance",
+     .type = number,
+     .dimension = Dimension::length,
+     .range = Range::positive,
+     .default_value = "1e-3",
+     .meaning = "local error allowed per time step: the largest error of a particle's "
+                "displacement"},
+    {.path = "dynamics.dt_max",
+     .type = number,
+     .dimension = Dimension::time,
+     .range = Range::positive,
+     .default_value = "1.0",
+     .meaning = "largest time step"},
+    {.path = "dynamics.repulsion_A",
+     .type = number,
+     .dimension = Dimension::force,
+     .range = Range::non_negative,
+     .default_value = "1.0",
+     .meaning = "strength A of the short-range repulsion A exp(−β d) between particles and from "
+                "walls (SPEC §4.1); 0 turns it off"},
+    {.path = "dynamics.repulsion_beta",
+     .type = number,
+     .dimension = Dimension::inverse_length,
+     .range = Range::positive,
+     .default_value = "40.0",
+     .meaning = "decay rate β of the repulsion with the gap d (seed: 40 per R)"},
+    {.path = "dynamics.reynolds",
+     .type = number,
+     .range = Range::reynolds,
+     .default_value = "1e-3",
+     .meaning = "Reynolds number Re of Lamb's 2D drag D = 4π ηc / log(7.4/Re) (SPEC §4.1); with "
+                "viscosity and H0 it sets the time unit tau (see below)",
+     .required = Required::si_only},
+    {.path = "dynamics.viscosity",
+     .type = number,
+     .dimension = Dimension::viscosity,
+     .range = Range::positive,
+     .default_value = "0.1",
+     .meaning = "viscosity ηc of the carrier fluid (seed: 0.1 Pa s); sets the time unit tau",
+     .required = Required::si_only},
+    {.path = "dynamics.particle_density",
+     .type = number,
+     .dimension = Dimension::density,
+     .range = Range::positive,
+     .default_value = "7000.0",
+     .meaning = "particle density ρp (seed: 7 ρ0 = 7000 kg/m³), for the kinetic energy in J/m",
+     .required = Required::si_only},
+
+    {.path = "output.every",
+     .type = integer,
+     .range = Range::at_least_one,
+     .default_value = "1",
+     .meaning = "`mrfluid run` writes a trajectory frame every this many accepted steps; the "
+                "initial and the last state always (docs/output.md)"},
 };
 
 std::string_view range_text(Range range) {
@@ -118,8 +207,19 @@ std::string_view range_text(Range range) {
       return " in (0, 1)";
     case Range::at_least_one:
       return " >= 1";
+    case Range::reynolds:
+      return " in (0, 7.4)";
+    case Range::below_radius:
+      return " in (0, R)";
   }
   return "";
+}
+
+// "one of this, `particles.file`, `particles.count`"
+std::string others(const KeySpec& key) {
+  std::string text = "one of this";
+  for (std::string_view other : key.excludes) text.append(", `").append(other).append("`");
+  return text;
 }
 
 std::string default_text(const KeySpec& key) {
@@ -136,7 +236,11 @@ std::string default_text(const KeySpec& key) {
     case Required::in_box:
       return "required for box";
     case Required::either:
-      return "required: this or `" + std::string(key.excludes) + "`";
+      return "required: " + others(key);
+    case Required::in_run:
+      return "required for run";
+    case Required::si_only:
+      return text + " (si only)";
   }
   return text;
 }
@@ -195,8 +299,18 @@ std::string_view unit_text(const KeySpec& key) {
   switch (key.dimension) {
     case Dimension::length:
       return "R / m";
+    case Dimension::inverse_length:
+      return "1/R / 1/m";
     case Dimension::field:
       return "H0 / A/m";
+    case Dimension::time:
+      return "tau / s";
+    case Dimension::force:
+      return "mu0 H0² R / N/m";
+    case Dimension::viscosity:
+      return "– / Pa s";
+    case Dimension::density:
+      return "– / kg/m³";
     case Dimension::none:
       break;
   }

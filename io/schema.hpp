@@ -3,8 +3,8 @@
 // dimension and default. The parser validates against it (unknown keys, types, ranges,
 // required keys), reads defaults from it and converts SI values with it, and
 // docs/config.md carries the table that schema_markdown() prints (a test compares them),
-// so code, checks and documentation cannot drift apart. A later section ([dynamics],
-// [output]) is a few more rows here plus the code that reads them.
+// so code, checks and documentation cannot drift apart. A new section is a few more rows
+// here plus the code that reads them.
 //
 //   for (const auto& key : mrf::io::schema()) std::cout << key.path << '\n';
 //   const mrf::io::KeySpec* k = mrf::io::find_key("solver.accuracy");
@@ -26,10 +26,20 @@ enum class ValueType {
 
 /// What a number is measured in. Sets the SI -> reduced conversion (SPEC §4.2): with
 /// units = "si", lengths are divided by the particle radius R and fields by H0.
+/// A value given in si is divided by its unit (lengths by R, times by tau, ...); a default
+/// is always in reduced units, so it stands for the same quantity in both systems
+/// (dynamics.gap_min = 0.04 R is 0.04 * particles.radius metres in si).
 enum class Dimension {
-  none,    ///< dimensionless, or not a quantity
-  length,  ///< R (reduced) or m (si)
-  field,   ///< H0 (reduced) or A/m (si)
+  none,            ///< dimensionless, or not a quantity
+  length,          ///< R (reduced) or m (si)
+  inverse_length,  ///< 1/R (reduced) or 1/m (si)
+  field,           ///< H0 (reduced) or A/m (si)
+  time,            ///< tau (reduced, SPEC §4.2) or s (si)
+  force,           ///< force per unit length: mu0 H0^2 R (reduced) or N/m (si)
+  // Material constants that only give reduced results an SI scale: read in si only, where
+  // they are in SI units as written (no reduced unit exists for them).
+  viscosity,  ///< Pa s
+  density,    ///< kg/m^3
 };
 
 /// Allowed values of a number (every element of a pair); finiteness is always required.
@@ -39,15 +49,19 @@ enum class Range {
   non_negative,  ///< >= 0
   open_unit,     ///< in (0, 1)
   at_least_one,  ///< >= 1
+  reynolds,      ///< in (0, 7.4): Lamb's drag 4 pi eta / log(7.4/Re) needs log(7.4/Re) > 0
+  below_radius,  ///< in (0, R): a length (in the file's units) below the length unit
 };
 
 /// When a key must be present.
 enum class Required {
   no,
   yes,
-  in_si,   ///< when units = "si" (reduced units fall back to the default)
-  in_box,  ///< when domain.kind = "box"; ignored, with a warning, otherwise
-  either,  ///< this key or its `excludes` partner, exactly one of them
+  in_si,    ///< when units = "si" (reduced units fall back to the default)
+  in_box,   ///< when domain.kind = "box"; ignored, with a warning, otherwise
+  either,   ///< exactly one of this key and its `excludes` partners
+  in_run,   ///< by `mrfluid run` (a solve does without)
+  si_only,  ///< never; read with units = "si", ignored with a warning otherwise
 };
 
 struct KeySpec {
@@ -61,10 +75,10 @@ struct KeySpec {
   std::string_view meaning = {};
   std::span<const std::string_view> choices = {};  ///< string keys only
   Required required = Required::no;
-  /// A key of the same section that must not be given with this one (positions and
-  /// file of [particles]); a --set of this key removes it, so an override can switch between
-  /// them.
-  std::string_view excludes = {};
+  /// Keys of the same section that must not be given with this one (positions, file and
+  /// count of [particles]); a --set of this key removes them, so an override can switch
+  /// between them.
+  std::span<const std::string_view> excludes = {};
 
   std::string_view section() const;  ///< "particles" for "particles.mu_r"; "" at top level
   std::string_view name() const;     ///< "mu_r" for "particles.mu_r"

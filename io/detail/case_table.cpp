@@ -1,3 +1,4 @@
+#include <charconv>
 #include <climits>
 #include <cmath>
 #include <mrfluid/io/config_error.hpp>
@@ -38,6 +39,10 @@ bool in_range(double v, Range range) {
       return v > 0 && v < 1;
     case Range::at_least_one:
       return v >= 1;
+    case Range::reynolds:
+      return v > 0 && v < 7.4;
+    case Range::below_radius:  // the bound R is checked once the units are known
+      return v > 0;
   }
   return false;
 }
@@ -74,6 +79,14 @@ std::string show(const toml::node& node) {
     for (char c : s->get()) quoted += c == '"' || c == '\\' ? std::string{'\\', c} : std::string{c};
     return quoted + "\"";
   }
+  if (const auto* f = node.as_floating_point()) {
+    // The shortest text that reads back as the value ("2e-06", not toml++'s
+    // "1.9999999999999999e-06"), with ".0" where it would look like an integer.
+    char buffer[32];
+    std::string text(buffer, std::to_chars(buffer, buffer + sizeof buffer, f->get()).ptr);
+    if (text.find_first_of(".eni") == std::string::npos) text += ".0";
+    return text;
+  }
   std::ostringstream os;
   node.visit([&](const auto& n) { os << n; });
   std::string text = os.str();
@@ -86,7 +99,7 @@ void fail(const std::string& location, const std::string& message) {
   throw ConfigError(location + ": " + message);
 }
 
-CaseTable::CaseTable(toml::table root, std::string file)
+CaseTable::CaseTable(toml::table root, std::string file, Purpose purpose)
     : root_(std::move(root)), file_(std::move(file)) {
   for (auto&& [key, node] : root_) {
     const std::string path(key.str());
@@ -107,7 +120,8 @@ CaseTable::CaseTable(toml::table root, std::string file)
                did_you_mean(path));
     }
   }
-  check_required();
+  check_required(purpose);
+  check_below_radius();
 }
 
 void CaseTable::check_value(const toml::node& node, std::string_view path) const {
@@ -164,39 +178,66 @@ void CaseTable::check_value(const toml::node& node, std::string_view path) const
   }
 }
 
-void CaseTable::check_required() {
+void CaseTable::check_required(Purpose purpose) {
   const bool si = text("units") == "si";
   const bool box = text("domain.kind") == "box";
+  auto missing = [&](const KeySpec& key, const std::string& why) {
+    fail(where(key.path), "missing required key " + std::string(key.path) + why);
+  };
+  auto ignored = [&](const KeySpec& key, const std::string& why) {
+    warnings_.push_back(where(key.path) + ": " + std::string(key.path) + " is ignored: " + why);
+  };
   for (const KeySpec& key : schema()) {
     const bool present = has(key.path);
     switch (key.required) {
       case Required::no:
         break;
       case Required::yes:
-        if (!present) fail(where(key.path), "missing required key " + std::string(key.path));
+        if (!present) missing(key, "");
         break;
       case Required::in_si:
-        if (si && !present)
-          fail(where(key.path),
-               "missing required key " + std::string(key.path) + " (required with units = \"si\")");
+        if (si && !present) missing(key, " (required with units = \"si\")");
         break;
       case Required::in_box:
-        if (box && !present)
-          fail(where(key.path), "missing required key " + std::string(key.path) +
-                                    " (required when domain.kind = \"box\")");
-        if (!box && present)
-          warnings_.push_back(where(key.path) + ": " + std::string(key.path) +
-                              " is ignored: domain.kind is not \"box\"");
+        if (box && !present) missing(key, " (required when domain.kind = \"box\")");
+        if (!box && present) ignored(key, "domain.kind is not \"box\"");
         break;
-      case Required::either:
-        if (present && has(key.excludes))
-          fail(where(key.excludes), std::string(key.path) + " and " + std::string(key.excludes) +
-                                        " are both given; give one of them");
-        if (!present && !has(key.excludes))
-          fail(where(key.path), "missing required key " + std::string(key.path) + " (or " +
-                                    std::string(key.excludes) + ")");
+      case Required::either: {
+        std::string alternatives;
+        bool any = present;
+        for (std::string_view other : key.excludes) {
+          if (present && has(other))
+            fail(where(other), std::string(key.path) + " and " + std::string(other) +
+                                   " are both given; give one of them");
+          any = any || has(other);
+          alternatives.append(alternatives.empty() ? " (or " : " or ").append(other);
+        }
+        if (!any) missing(key, alternatives + ")");
+        break;
+      }
+      case Required::in_run:
+        if (purpose == Purpose::run && !present) missing(key, " (required by mrfluid run)");
+        break;
+      case Required::si_only:
+        // In reduced units the case has no SI scale for these to act on.
+        if (!si && present) ignored(key, "units is not \"si\" (it only converts results to SI)");
         break;
     }
+  }
+}
+
+// A length below the length unit R: in si the radius as given in metres, else 1.
+void CaseTable::check_below_radius() const {
+  const bool si = text("units") == "si";
+  const double radius = si ? number("particles.radius") : 1.0;
+  for (const KeySpec& key : schema()) {
+    if (key.range != Range::below_radius || !has(key.path) || number(key.path) < radius) continue;
+    std::ostringstream unit;
+    if (si)
+      unit << " (R = particles.radius = " << radius << " m)";
+    else
+      unit << " (R = 1 in reduced units)";
+    bad(key.path, "expected " + expectation(key) + unit.str());
   }
 }
 
@@ -242,6 +283,10 @@ std::vector<Pair> CaseTable::pairs(std::string_view path) const {
     out.push_back({*a[0].value<double>(), *a[1].value<double>()});
   }
   return out;
+}
+
+void CaseTable::bad(std::string_view path, const std::string& problem) const {
+  bad_value(value(path), file_, path, problem);
 }
 
 std::string CaseTable::where(std::string_view path) const {

@@ -5,6 +5,7 @@
 #include <toml++/toml.h>
 
 #include <array>
+#include <mrfluid/io/config.hpp>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -16,9 +17,9 @@ using Pair = std::array<double, 2>;
 class CaseTable {
  public:
   /// Checks `root` against schema(): unknown sections and keys (with a suggestion), types,
-  /// finiteness, ranges, required keys. `file` names the case file in messages. Throws
-  /// ConfigError.
-  CaseTable(toml::table root, std::string file);
+  /// finiteness, ranges, required keys (those of `purpose` included). `file` names the
+  /// case file in messages. Throws ConfigError.
+  CaseTable(toml::table root, std::string file, Purpose purpose = Purpose::solve);
 
   /// True if the file or an override gives the key.
   bool has(std::string_view path) const;
@@ -32,6 +33,8 @@ class CaseTable {
   /// Where to point a message about the key: its value's "file:line:column", else its
   /// section's, else the file.
   std::string where(std::string_view path) const;
+  /// Throws ConfigError("<where>: <path> = <value>: <problem>") for a given key.
+  [[noreturn]] void bad(std::string_view path, const std::string& problem) const;
 
   const toml::table& root() const { return root_; }
   const std::string& file() const { return file_; }
@@ -40,7 +43,8 @@ class CaseTable {
 
  private:
   void check_value(const toml::node& value, std::string_view path) const;
-  void check_required();
+  void check_required(Purpose purpose);
+  void check_below_radius() const;
   const toml::node* given(std::string_view path) const;
   const toml::node& value(std::string_view path) const;
 

@@ -55,7 +55,7 @@ void apply_override(toml::table& root, std::string_view text, std::string_view f
   }
   target->insert_or_assign(name, std::move(*parsed.get("v")));
   // --set particles.positions=... on a case that reads a positions file replaces the file.
-  if (!key->excludes.empty()) target->erase(key->excludes.substr(key->excludes.find('.') + 1));
+  for (std::string_view other : key->excludes) target->erase(other.substr(other.find('.') + 1));
 }
 
 }  // namespace mrf::io::detail

@@ -11,9 +11,13 @@
 #include <string>
 #include <vector>
 
+#include "config_helpers.hpp"
+
 using mrf::io::Case;
-using mrf::io::ConfigError;
 using mrf::io::parse_case;
+using mrf::io::testing::contains;
+using mrf::io::testing::error_from;
+using mrf::io::testing::error_of;
 
 namespace {
 
@@ -35,32 +39,11 @@ accuracy = 1e-6
 
 // kBox with `from` (which must occur) replaced by `to`.
 std::string with(std::string_view from, std::string_view to) {
-  std::string text(kBox);
-  const auto at = text.find(from);
-  REQUIRE(at != std::string::npos);
-  return text.replace(at, from.size(), to);
+  return mrf::io::testing::replaced(kBox, from, to);
 }
 
 std::string data(std::string_view name) {
   return std::string(MRFLUID_IO_TEST_DATA) + "/" + std::string(name);
-}
-
-// The message of the ConfigError that `load` throws.
-template <class Load>
-std::string error_from(Load load) {
-  try {
-    load();
-  } catch (const ConfigError& e) {
-    return e.what();
-  }
-  FAIL("no ConfigError");
-  return {};
-}
-
-// The message of the ConfigError that parsing `text` throws.
-std::string error_of(std::string_view text, const std::vector<std::string>& sets = {}) {
-  INFO(text);
-  return error_from([&] { parse_case(text, "case.toml", sets); });
 }
 
 // ... and loading `file` (in tests/io/data).
@@ -68,22 +51,9 @@ std::string load_error_of(std::string_view file, const std::vector<std::string>&
   return error_from([&] { mrf::io::load_case(data(file), sets); });
 }
 
-bool contains(const std::string& text, std::string_view part) {
-  return text.find(part) != std::string::npos;
-}
-
 // kBox with `from` replaced by `to` fails with a message that contains `message`.
-struct Broken {
-  std::string_view from, to, message;
-};
-void check_errors(std::initializer_list<Broken> cases) {
-  for (const Broken& c : cases) {
-    CAPTURE(c.to);
-    const std::string e = error_of(with(c.from, c.to));
-    INFO(e);
-    CHECK(contains(e, c.message));
-    CHECK(contains(e, "case.toml:"));
-  }
+void check_errors(std::initializer_list<mrf::io::testing::Broken> cases) {
+  mrf::io::testing::check_errors(kBox, cases);
 }
 
 }  // namespace
@@ -228,7 +198,8 @@ TEST_CASE("config: a missing required key is named") {
   CHECK(contains(e, "units = \"si\""));
 
   e = error_of(with("positions = [[5.0, 5.0], [8.0, 5.0]]\n", ""));
-  CHECK(contains(e, "missing required key particles.positions (or particles.file)"));
+  CHECK(contains(
+      e, "missing required key particles.positions (or particles.file or particles.count)"));
 }
 
 TEST_CASE("config: an unknown key or section is an error, with a suggestion") {
@@ -324,6 +295,7 @@ TEST_CASE("config: bad overrides are errors that quote the override") {
        "case.toml (--set solver.acuracy=1e-4): unknown key solver.acuracy (did you mean "
        "solver.accuracy?)"},
       {"dynamics.dt=1", "unknown key dynamics.dt"},
+      {"dynamics.t_end=-1", "case.toml (--set dynamics.t_end=-1): dynamics.t_end = -1"},
       {"solver=1", "solver is a section"},
       {"solver.accuracy", "expected key=value"},
       {"solver.accuracy=", "no value"},
