@@ -24,6 +24,8 @@ mrfluid_test(test_bem_single_disk bem/test_single_disk.cpp)
 
 mrfluid_test(test_io_config io/test_config.cpp)
 mrfluid_test(test_io_config_dynamics io/test_config_dynamics.cpp)
+mrfluid_test(test_io_h5md io/test_h5md.cpp)
+mrfluid_test(test_io_logging io/test_logging.cpp)
 add_subdirectory(io)  # test_io_config's data paths; end-to-end tests of the mrfluid command
 mrfluid_test(test_bem_two_disks bem/test_two_disks.cpp)
 mrfluid_test(test_bem_box bem/test_box.cpp)

@@ -2,6 +2,9 @@
 target_compile_definitions(test_io_config PRIVATE
   MRFLUID_IO_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data"
   MRFLUID_DOCS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/../../docs")
+# test_io_h5md reads the files back through the HDF5 C API.
+find_package(HDF5 REQUIRED COMPONENTS C)
+target_link_libraries(test_io_h5md PRIVATE hdf5::hdf5)
 
 find_package(Python3 REQUIRED COMPONENTS Interpreter)
 set(check ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/check_solve.py)
