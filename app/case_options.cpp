@@ -17,8 +17,8 @@ void CaseOptions::add_to(CLI::App& command) {
       ->check(CLI::NonNegativeNumber);
 }
 
-io::Case CaseOptions::load() const {
-  io::Case c = io::load_case(file, overrides);
+io::Case CaseOptions::load(io::Purpose purpose) const {
+  io::Case c = io::load_case(file, overrides, purpose);
   for (const std::string& warning : c.warnings)
     std::cerr << "mrfluid: warning: " << warning << '\n';
   return c;

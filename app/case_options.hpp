@@ -20,8 +20,9 @@ struct CaseOptions {
   /// which must outlive the parse.
   void add_to(CLI::App& command);
 
-  /// Loads the case (throws io::ConfigError) and reports its warnings on stderr.
-  io::Case load() const;
+  /// Loads the case for `purpose` (throws io::ConfigError) and reports its warnings on
+  /// stderr.
+  io::Case load(io::Purpose purpose = io::Purpose::solve) const;
 };
 
 }  // namespace mrf::app

@@ -18,4 +18,8 @@ struct Command {
 /// mrfluid solve CASE.toml [--json] [--threads N] [--set section.key=value ...]
 Command add_solve_command(CLI::App& app);
 
+/// mrfluid run CASE.toml --out DIR [--threads N] [--set section.key=value ...] [--force]
+/// mrfluid run --check CASE.toml
+Command add_run_command(CLI::App& app);
+
 }  // namespace mrf::app

@@ -27,6 +27,7 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   const std::vector<mrf::app::Command> commands = {
       mrf::app::add_solve_command(app),
+      mrf::app::add_run_command(app),
   };
 
   try {

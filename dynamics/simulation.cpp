@@ -50,6 +50,7 @@ struct Simulation::Impl {
   Observables obs;
   ChainStatistics chains;
   clock_type::time_point start = clock_type::now();
+  mutable Work work;
 
   // Pairs this close count as touching for the velocity projection: a step can land a
   // little above gap_min, and such a pair must not be allowed to close in further.
@@ -71,13 +72,21 @@ struct Simulation::Impl {
                             : std::span<const double>{};
       e.solve = s.solve(warm);
       e.densities.assign(s.densities().begin(), s.densities().end());
+      const auto& st = e.solve.times;
+      work.solve.discretize += st.discretize, work.solve.fmm_setup += st.fmm_setup;
+      work.solve.near_field += st.near_field, work.solve.preconditioner += st.preconditioner;
+      work.solve.gmres += st.gmres, work.solve.matvec += st.matvec;
+      work.solve.observables += st.observables;
+      ++work.solves, work.gmres_iterations += e.solve.gmres_iterations;
     } catch (const std::invalid_argument&) {
       return e;  // a particle through a wall or another: not admissible
     }
+    const auto t0 = clock_type::now();
     e.v = e.solve.forces;
     e.U_rep = add_repulsion(p, rep, e.v);
     e.v_raw = e.v;
     project_velocities(p, contacts, e.v);
+    work.repulsion_and_projection += std::chrono::duration<double>(clock_type::now() - t0).count();
     e.ok = true;
     return e;
   }
@@ -239,6 +248,8 @@ std::span<const bem::Vec2> Simulation::dipoles() const {
 std::span<const int> Simulation::cluster_id() const {
   return impl_->chains.id;
 }
+
+const Simulation::Work& Simulation::work() const { return impl_->work; }
 
 State Simulation::state() const {
   const auto& m = *impl_;

@@ -75,6 +75,15 @@ class Simulation {
   /// Cluster (chain) index of every particle, as in Observables::clusters.
   std::span<const int> cluster_id() const;
 
+  /// Seconds spent in the solves so far, by stage (every stage evaluation counted), and the
+  /// number of solves and GMRES iterations.
+  struct Work {
+    bem::SolveTimes solve;
+    long solves = 0, gmres_iterations = 0;
+    double repulsion_and_projection = 0;  ///< seconds outside the solves
+  };
+  const Work& work() const;
+
   State state() const;
   /// Continues from a saved state (positions, time, step size, last densities).
   void restore(const State& state);

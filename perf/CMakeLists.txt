@@ -7,3 +7,7 @@ target_link_libraries(fmm_bench PRIVATE mrfluid::mrfluid mrfluid_testing CLI11::
 add_executable(bem_bench bem_bench.cpp)
 target_link_libraries(bem_bench PRIVATE mrfluid::mrfluid CLI11::CLI11 nlohmann_json::nlohmann_json
                       mrfluid_settings)
+
+add_executable(dynamics_bench dynamics_bench.cpp)
+target_link_libraries(dynamics_bench PRIVATE mrfluid::mrfluid CLI11::CLI11
+                      nlohmann_json::nlohmann_json mrfluid_settings)

@@ -18,3 +18,25 @@ add_test(NAME app_solve_unknown_set COMMAND ${check} bad ${mrfluid} ${data}/two_
 add_test(NAME app_solve_missing_case COMMAND ${check} bad ${mrfluid} ${data}/no_such_case.toml)
 add_test(NAME app_solve_overlap COMMAND ${check} bad ${mrfluid} ${data}/two_free.toml
                                         --set "particles.positions=[[0, 0], [1.5, 0]]")
+
+# mrfluid run: check_run.py reads trajectory.h5 with h5py. The Python that CMake finds
+# first may lack it (a pyenv, a venv); Debian's python3-h5py is for /usr/bin/python3.
+set(h5py_python "")
+foreach(candidate ${Python3_EXECUTABLE} /usr/bin/python3)
+  execute_process(COMMAND ${candidate} -c "import h5py, tomllib" RESULT_VARIABLE no_h5py
+                  OUTPUT_QUIET ERROR_QUIET)
+  if(no_h5py EQUAL 0)
+    set(h5py_python ${candidate})
+    break()
+  endif()
+endforeach()
+if(NOT h5py_python)
+  # Fail the tests rather than skip them: a missing package must be seen.
+  message(WARNING "no Python with h5py and tomllib (python3-h5py, Python >= 3.11): the "
+                  "app_run_* tests will fail")
+  set(h5py_python ${Python3_EXECUTABLE})
+endif()
+set(check_run ${h5py_python} ${CMAKE_CURRENT_SOURCE_DIR}/check_run.py)
+foreach(mode run force check si)
+  add_test(NAME app_run_${mode} COMMAND ${check_run} ${mode} ${mrfluid} ${data}/tiny_run.toml)
+endforeach()

@@ -1,0 +1,27 @@
+#pragma once
+// summary.json of `mrfluid run`, written once the run has finished: what was run (the
+// merged configuration, versions), in which units, and how it went (steps, wall time,
+// final observables). docs/output.md lists the fields.
+#include <cstddef>
+#include <mrfluid/dynamics/simulation.hpp>
+#include <mrfluid/io/config.hpp>
+#include <nlohmann/json.hpp>
+#include <string>
+
+namespace mrf::app {
+
+/// What the run command counted beyond the simulation's observables.
+struct RunRecord {
+  std::size_t frames = 0;  ///< trajectory frames written
+  int threads = 0;         ///< --threads (0: all cores)
+  double wall_seconds = 0;
+  std::string started, finished;  ///< UTC, ISO 8601
+};
+
+nlohmann::json run_summary(const io::Case& c, const dynamics::Observables& last,
+                           const RunRecord& record);
+
+/// The current time, UTC, as "2024-05-01T12:00:00Z".
+std::string utc_now();
+
+}  // namespace mrf::app

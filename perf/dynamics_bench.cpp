@@ -1,0 +1,61 @@
+// Benchmark of the particle dynamics (issue 4): the seed's container and particles
+// (SPEC §6), random start, a stretch of simulated time; wall time, steps, accepted and
+// rejected, solves, GMRES iterations, seconds per step, and the time split by stage from
+// the solver's own timers. JSON on stdout.
+//
+//   build/bin/dynamics_bench --count 341 --t-end 0.5 --threads 2
+#include <CLI/CLI.hpp>
+#include <chrono>
+#include <iostream>
+#include <mrfluid/dynamics/simulation.hpp>
+#include <nlohmann/json.hpp>
+
+int main(int argc, char** argv) {
+  CLI::App app{"mrfluid dynamics benchmark"};
+  int count = 341, threads = 1;
+  long max_steps = 1000000;
+  double t_end = 0.5, accuracy = 1e-3, tolerance = 1e-2;
+  unsigned long seed = 1;
+  app.add_option("--count", count, "particles (seed: 170, 341, 511, 682, 1024)");
+  app.add_option("--t-end", t_end, "simulated time, tau (0.09 s is 142 tau at Re = 1e-3)");
+  app.add_option("--max-steps", max_steps, "stop after this many accepted steps");
+  app.add_option("--threads", threads, "worker threads");
+  app.add_option("--accuracy", accuracy, "force accuracy of each solve");
+  app.add_option("--tolerance", tolerance, "local error per step, R");
+  app.add_option("--seed", seed, "placement seed");
+  CLI11_PARSE(app, argc, argv);
+
+  mrf::bem::Problem p{.domain = mrf::bem::Domain::box, .Lx = 158, .Ly = 66.67, .H0 = 1};
+  p.particles = mrf::dynamics::random_placement(p.Lx, p.Ly, count, 1, 2000, 0.04, seed);
+  const auto t0 = std::chrono::steady_clock::now();
+  mrf::dynamics::Simulation sim(p, {.accuracy = accuracy, .threads = threads},
+                                {.t_end = t_end, .tolerance = tolerance, .max_steps = max_steps});
+  sim.run();
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const auto& o = sim.observables();
+  const auto& w = sim.work();
+  nlohmann::json j{{"count", count},
+                   {"threads", threads},
+                   {"accuracy", accuracy},
+                   {"tolerance", tolerance},
+                   {"t_reached", o.t},
+                   {"wall_seconds", wall},
+                   {"accepted", o.step},
+                   {"rejected", o.rejected},
+                   {"solves", w.solves},
+                   {"gmres_iterations", w.gmres_iterations},
+                   {"seconds_per_step", wall / std::max(1L, o.step)},
+                   {"mu_eff", o.mu_eff},
+                   {"min_gap", o.min_gap},
+                   {"largest_cluster", o.largest_cluster},
+                   {"stage_seconds",
+                    {{"discretize", w.solve.discretize},
+                     {"fmm_setup", w.solve.fmm_setup},
+                     {"near_field", w.solve.near_field},
+                     {"preconditioner", w.solve.preconditioner},
+                     {"gmres_far_and_near", w.solve.matvec},
+                     {"gmres_overhead", w.solve.gmres - w.solve.matvec},
+                     {"forces_and_observables", w.solve.observables},
+                     {"repulsion_and_projection", w.repulsion_and_projection}}}};
+  std::cout << j.dump() << std::endl;
+}
