@@ -96,7 +96,8 @@ int simulate(const RunArgs& args, const io::Case& c, dynamics::Simulation& sim,
 
   record.wall_seconds = last.wall_seconds;
   record.finished = utc_now();
-  write_file_atomically(dir / "summary.json", run_summary(c, last, record).dump(2) + "\n");
+  write_file_atomically(dir / "summary.json",
+                        run_summary(c, last, sim.work(), record).dump(2) + "\n");
   log.log().info("done: {} steps accepted, {} rejected, {} frames, {}", last.step, last.rejected,
                  record.frames, human_duration(last.wall_seconds));
   return 0;

@@ -5,6 +5,7 @@
 #include <mrfluid/io/units.hpp>
 
 #include "observables_csv.hpp"
+#include "solve_report.hpp"
 
 namespace mrf::app {
 
@@ -17,8 +18,18 @@ std::string utc_now() {
   return buffer;
 }
 
+namespace {
+
+nlohmann::json work_json(const dynamics::Simulation::Work& w) {
+  nlohmann::json seconds = solve_times_json(w.solve);
+  seconds["repulsion_and_projection"] = w.repulsion_and_projection;
+  return {{"solves", w.solves}, {"gmres_iterations", w.gmres_iterations}, {"seconds", seconds}};
+}
+
+}  // namespace
+
 nlohmann::json run_summary(const io::Case& c, const dynamics::Observables& last,
-                           const RunRecord& record) {
+                           const dynamics::Simulation::Work& work, const RunRecord& record) {
   const auto names = io::unit_names(c);
   const bool box = c.problem.domain == bem::Domain::box;
   const double time = io::time_unit(c);
@@ -54,6 +65,7 @@ nlohmann::json run_summary(const io::Case& c, const dynamics::Observables& last,
       {"output_every", c.output.every},
       {"threads", record.threads},
       {"wall_seconds", record.wall_seconds},
+      {"work", work_json(work)},
       {"started", record.started},
       {"finished", record.finished},
       {"final",

@@ -18,8 +18,9 @@ struct RunRecord {
   std::string started, finished;  ///< UTC, ISO 8601
 };
 
+/// `work`: where the run's time went (solves, GMRES iterations, seconds by stage).
 nlohmann::json run_summary(const io::Case& c, const dynamics::Observables& last,
-                           const RunRecord& record);
+                           const dynamics::Simulation::Work& work, const RunRecord& record);
 
 /// The current time, UTC, as "2024-05-01T12:00:00Z".
 std::string utc_now();

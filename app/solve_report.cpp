@@ -29,10 +29,20 @@ std::string format(const char* fmt, Args... args) {
 
 }  // namespace
 
+nlohmann::json solve_times_json(const bem::SolveTimes& t) {
+  return {{"discretize", t.discretize},
+          {"fmm_setup", t.fmm_setup},
+          {"near_field", t.near_field},
+          {"preconditioner", t.preconditioner},
+          {"gmres", t.gmres},
+          {"matvec", t.matvec},
+          {"observables", t.observables},
+          {"total", t.total()}};
+}
+
 nlohmann::json solve_json(const io::Case& c, const bem::SolveResult& r) {
   const auto names = io::unit_names(c);
   const double force = io::force_unit(c), dipole = io::dipole_unit(c);
-  const auto& t = r.times;
   return {
       {"unknowns", r.unknowns},
       {"gmres_iterations", r.gmres_iterations},
@@ -45,14 +55,7 @@ nlohmann::json solve_json(const io::Case& c, const bem::SolveResult& r) {
       {"dipoles", scaled(r.dipoles, dipole)},
       {"nodes_per_particle", r.nodes_per_particle},
       {"error_estimate", r.error_estimate},
-      {"times",
-       {{"discretize", t.discretize},
-        {"fmm_setup", t.fmm_setup},
-        {"near_field", t.near_field},
-        {"gmres", t.gmres},
-        {"matvec", t.matvec},
-        {"observables", t.observables},
-        {"total", t.total()}}},
+      {"times", solve_times_json(r.times)},
       {"units",
        {{"system", names.system},
         {"length", names.length},

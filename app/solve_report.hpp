@@ -14,6 +14,10 @@ namespace mrf::app {
 ///  "units"}; docs/config.md describes each.
 nlohmann::json solve_json(const io::Case& c, const bem::SolveResult& result);
 
+/// Seconds by stage: {"discretize", "fmm_setup", "near_field", "preconditioner", "gmres",
+/// "matvec" (part of gmres), "observables", "total"}; of one solve or summed over many.
+nlohmann::json solve_times_json(const bem::SolveTimes& t);
+
 /// A few lines: the case, the solve's size and convergence, mu_eff, forces per particle
 /// (the first 10).
 void print_solve_summary(std::ostream& out, const io::Case& c, const bem::SolveResult& result);

@@ -67,6 +67,9 @@ def check_outputs(out, n_particles, t_end, every=1, time_unit="tau", length_unit
     assert summary["particles"] == n_particles
     assert math.isclose(summary["t"], t_end, rel_tol=1e-9), (summary["t"], t_end)
     assert summary["final"]["mu_eff"] > 1
+    work = summary["work"]  # at least the initial solve and one per accepted step
+    assert work["solves"] > accepted and work["gmres_iterations"] > 0
+    assert 0 < work["seconds"]["total"] <= summary["wall_seconds"]
 
     rows = read_csv(os.path.join(out, "observables.csv"))
     assert len(rows) == accepted, (len(rows), accepted)  # one row per accepted step

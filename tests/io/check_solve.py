@@ -52,8 +52,8 @@ def check_json(exe, case):
     assert len(r["nodes_per_particle"]) == n
     assert r["units"] == {"system": "reduced", "length": "R", "force": "mu0 H0^2 R",
                           "dipole": "H0 R^2"}
-    assert {"discretize", "fmm_setup", "near_field", "gmres", "matvec", "observables",
-            "total"} <= set(r["times"])
+    assert {"discretize", "fmm_setup", "near_field", "preconditioner", "gmres", "matvec",
+            "observables", "total"} <= set(r["times"])
     # Two particles side by side across the field repel (particle 0 is on the left),
     # with equal and opposite forces.
     (f0x, f0y), (f1x, f1y) = r["forces"]
