@@ -5,10 +5,13 @@ add_library(mrfluid_doctest_main STATIC doctest_main.cpp)
 target_link_libraries(mrfluid_doctest_main PUBLIC doctest::doctest)
 
 # One executable per component, each a ctest test.
-function(mrfluid_test name)
+function(mrfluid_test_executable name)
   add_executable(${name} ${ARGN})
   target_link_libraries(${name} PRIVATE mrfluid::mrfluid mrfluid_testing mrfluid_doctest_main
                         nlohmann_json::nlohmann_json mrfluid_settings)
+endfunction()
+function(mrfluid_test name)
+  mrfluid_test_executable(${name} ${ARGN})
   add_test(NAME ${name} COMMAND ${name})
 endfunction()
 
@@ -29,4 +32,9 @@ mrfluid_test(test_io_logging io/test_logging.cpp)
 add_subdirectory(io)  # test_io_config's data paths; end-to-end tests of the mrfluid command
 mrfluid_test(test_bem_two_disks bem/test_two_disks.cpp)
 mrfluid_test(test_bem_box bem/test_box.cpp)
-mrfluid_test(test_dynamics dynamics/test_dynamics.cpp)
+# The slow cases of test_dynamics as tests of their own, so that ctest -j runs them
+# side by side.
+mrfluid_test_executable(test_dynamics dynamics/test_dynamics.cpp)
+add_test(NAME test_dynamics COMMAND test_dynamics "--test-case-exclude=random*,the Lyapunov*")
+add_test(NAME test_dynamics_random COMMAND test_dynamics "--test-case=random*")
+add_test(NAME test_dynamics_lyapunov COMMAND test_dynamics "--test-case=the Lyapunov*")

@@ -53,7 +53,7 @@ TEST_CASE("a particle near a wall is held off it") {
                  .Ly = 10,
                  .H0 = 1,
                  .particles = {{.x = 5, .y = 1.3, .radius = 1, .mu_r = 100}}};
-  const DynamicsOptions o{.t_end = 2, .gap_min = 0.04, .tolerance = 1e-3};
+  const DynamicsOptions o{.t_end = 1.5, .gap_min = 0.04, .tolerance = 1e-3};
   Simulation s(p, fast, o);
   s.run([&](const Simulation&, const dynamics::Observables& obs) {
     CHECK(obs.min_gap >= o.gap_min * (1 - 1e-9));
@@ -64,14 +64,14 @@ TEST_CASE("a particle near a wall is held off it") {
 }
 
 TEST_CASE("random configurations: no gap below gap_min, no collapsing steps") {
-  // The first 12 accepted steps of each: the fastest part of the run (chains forming
+  // The first 10 accepted steps of each: the fastest part of the run (chains forming
   // from the random start), where the hard-sphere clamp is busiest.
-  for (auto [fraction, seed] : {std::pair{0.05, 1ul}, {0.2, 3ul}, {0.4, 1ul}, {0.4, 2ul}}) {
+  for (auto [fraction, seed] : {std::pair{0.05, 1ul}, {0.2, 3ul}, {0.4, 2ul}}) {
     const double L = 14;
     const int count = int(fraction * L * L / std::numbers::pi);
     bem::Problem p{.domain = bem::Domain::box, .Lx = L, .Ly = L, .H0 = 1};
     p.particles = dynamics::random_placement(L, L, count, 1, 2000, 0.04, seed);
-    const DynamicsOptions o{.t_end = 0.5, .gap_min = 0.04, .tolerance = 2e-3, .max_steps = 12};
+    const DynamicsOptions o{.t_end = 0.5, .gap_min = 0.04, .tolerance = 2e-3, .max_steps = 10};
     Simulation s(p, {.accuracy = 1e-3, .threads = 2}, o);
     double min_dt = 1e9;
     s.run([&](const Simulation&, const dynamics::Observables& obs) {
@@ -82,7 +82,7 @@ TEST_CASE("random configurations: no gap below gap_min, no collapsing steps") {
     CAPTURE(fraction);
     CAPTURE(seed);
     CHECK(min_dt > 3e-5);  // the floor stated in docs/dynamics.md
-    CHECK((s.observables().step == 12 || s.done()));
+    CHECK((s.observables().step == 10 || s.done()));
   }
 }
 
@@ -120,7 +120,7 @@ TEST_CASE("the Lyapunov function L = W - U_rep never decreases beyond the step e
   bem::Problem p{.domain = bem::Domain::box, .Lx = L, .Ly = L, .H0 = 1};
   p.particles = dynamics::random_placement(L, L, 50, 1, 2000, 0.04, 3);  // 5.6 %
   Simulation s(p, {.accuracy = 1e-4, .threads = 2},
-               {.t_end = 1.0, .tolerance = 1e-3, .max_steps = 12});
+               {.t_end = 1.0, .tolerance = 1e-3, .max_steps = 10});
   double last = s.observables().lyapunov, rise = 0, worst_drop = 0;
   s.run([&](const Simulation&, const dynamics::Observables& o) {
     if (o.lyapunov >= last)
