@@ -11,12 +11,10 @@ bash scripts/setup.sh
 echo "=== run-default: build (Release, build/) ==="
 bash scripts/build.sh build
 
-# The main job: one magnetostatic solve of the default case (until `mrfluid run` exists),
-# then the FMM benchmark it is built on.
-MAIN_JOB=(build/bin/mrfluid solve examples/chain-in-box.toml)
+# The main job: a short simulation of the default case into runs/default (replaced if an
+# earlier run left it there).
+MAIN_JOB=(build/bin/mrfluid run examples/default-run.toml --out runs/default --force)
 echo "=== run-default: ${MAIN_JOB[*]} ==="
 "${MAIN_JOB[@]}"
-
-BENCH=(build/bin/fmm_bench --n 200000 --eps 1e-6 --threads 0 --dist circles --repeat 3 --json)
-echo "=== run-default: ${BENCH[*]} ==="
-"${BENCH[@]}"
+echo "=== run-default: outputs in runs/default (docs/output.md) ==="
+ls -l runs/default
