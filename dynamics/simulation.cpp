@@ -249,7 +249,9 @@ std::span<const int> Simulation::cluster_id() const {
   return impl_->chains.id;
 }
 
-const Simulation::Work& Simulation::work() const { return impl_->work; }
+const Simulation::Work& Simulation::work() const {
+  return impl_->work;
+}
 
 State Simulation::state() const {
   const auto& m = *impl_;
