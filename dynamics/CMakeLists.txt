@@ -1,6 +1,10 @@
-add_library(mrfluid_dynamics forces.cpp placement.cpp simulation.cpp)
+find_package(Eigen3 REQUIRED NO_MODULE)
+
+add_library(mrfluid_dynamics forces.cpp placement.cpp simulation.cpp relaxation_fit.cpp)
 add_library(mrfluid::dynamics ALIAS mrfluid_dynamics)
 set_target_properties(mrfluid_dynamics PROPERTIES EXPORT_NAME dynamics OUTPUT_NAME mrfluid_dynamics)
 target_include_directories(mrfluid_dynamics PUBLIC $<BUILD_INTERFACE:${MRFLUID_INCLUDE_DIR}>
                                                    $<INSTALL_INTERFACE:include>)
-target_link_libraries(mrfluid_dynamics PUBLIC mrfluid::bem PRIVATE $<BUILD_INTERFACE:mrfluid_settings>)
+# Eigen (header only, relaxation_fit.cpp's Levenberg-Marquardt) stays out of the headers.
+target_link_libraries(mrfluid_dynamics PUBLIC mrfluid::bem PRIVATE $<BUILD_INTERFACE:mrfluid_settings>
+                      $<BUILD_INTERFACE:Eigen3::Eigen>)
