@@ -14,6 +14,7 @@ option(MRFLUID_BUILD_PERF "Build the benchmarks in perf/" ${MRFLUID_TOP_PROJECT}
 option(MRFLUID_SANITIZE "Build with AddressSanitizer + UndefinedBehaviorSanitizer" OFF)
 option(MRFLUID_TSAN "Build with ThreadSanitizer" OFF)
 option(MRFLUID_NATIVE "Compile for the build machine's CPU (-march=native); off by default" OFF)
+option(MRFLUID_INSTALL "Generate the install rules and the CMake package" ${MRFLUID_TOP_PROJECT})
 
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
@@ -29,6 +30,7 @@ find_package(TBB REQUIRED)
 find_package(Threads REQUIRED)
 
 include(cmake/mrfluid_settings.cmake)
+include(cmake/mrfluid_install.cmake)
 
 # Headers live beside their implementation (fmm/tree.hpp next to fmm/tree.cpp) and are
 # included as <mrfluid/fmm/tree.hpp>, in-tree and installed alike: the build include
@@ -40,6 +42,12 @@ foreach(module fmm engine bem io dynamics)
     file(CREATE_LINK ${PROJECT_SOURCE_DIR}/${module} ${MRFLUID_INCLUDE_DIR}/mrfluid/${module} SYMBOLIC)
   endif()
 endforeach()
+# The umbrella header for host programs (docs/embedding.md), linked like the modules, and
+# the version header generated beside it.
+if(NOT EXISTS ${MRFLUID_INCLUDE_DIR}/mrfluid/mrfluid.hpp)
+  file(CREATE_LINK ${PROJECT_SOURCE_DIR}/mrfluid.hpp ${MRFLUID_INCLUDE_DIR}/mrfluid/mrfluid.hpp SYMBOLIC)
+endif()
+configure_file(cmake/version.hpp.in ${MRFLUID_INCLUDE_DIR}/mrfluid/version.hpp @ONLY)
 
 add_subdirectory(fmm)
 add_subdirectory(engine)
@@ -51,6 +59,7 @@ add_subdirectory(app)
 add_library(mrfluid INTERFACE)
 add_library(mrfluid::mrfluid ALIAS mrfluid)
 target_link_libraries(mrfluid INTERFACE mrfluid::fmm mrfluid::engine mrfluid::bem mrfluid::dynamics mrfluid::io)
+mrfluid_install_package()
 
 if(MRFLUID_BUILD_TESTS OR MRFLUID_BUILD_PERF)
   add_subdirectory(tests/support)

@@ -10,3 +10,4 @@ set_target_properties(mrfluid_cli PROPERTIES OUTPUT_NAME mrfluid)
 target_compile_definitions(mrfluid_cli PRIVATE MRFLUID_VERSION="${PROJECT_VERSION}")
 target_link_libraries(mrfluid_cli PRIVATE mrfluid::io mrfluid::bem mrfluid::dynamics CLI11::CLI11
                       nlohmann_json::nlohmann_json mrfluid_settings)
+mrfluid_install_program(mrfluid_cli)

@@ -7,5 +7,7 @@ add_library(mrfluid::bem ALIAS mrfluid_bem)
 set_target_properties(mrfluid_bem PROPERTIES EXPORT_NAME bem OUTPUT_NAME mrfluid_bem)
 target_include_directories(mrfluid_bem PUBLIC $<BUILD_INTERFACE:${MRFLUID_INCLUDE_DIR}>
                                               $<INSTALL_INTERFACE:include>)
-target_link_libraries(mrfluid_bem PUBLIC mrfluid::engine PRIVATE TBB::tbb Eigen3::Eigen
-                      $<BUILD_INTERFACE:mrfluid_settings>)
+# Eigen is header-only: a build-time dependency, left out of the installed package.
+target_link_libraries(mrfluid_bem PUBLIC mrfluid::engine PRIVATE TBB::tbb
+                      $<BUILD_INTERFACE:Eigen3::Eigen> $<BUILD_INTERFACE:mrfluid_settings>)
+mrfluid_install_module(mrfluid_bem bem)

@@ -8,3 +8,4 @@ target_include_directories(mrfluid_dynamics PUBLIC $<BUILD_INTERFACE:${MRFLUID_I
 # Eigen (header only, relaxation_fit.cpp's Levenberg-Marquardt) stays out of the headers.
 target_link_libraries(mrfluid_dynamics PUBLIC mrfluid::bem PRIVATE $<BUILD_INTERFACE:mrfluid_settings>
                       $<BUILD_INTERFACE:Eigen3::Eigen>)
+mrfluid_install_module(mrfluid_dynamics dynamics)

@@ -5,3 +5,4 @@ target_include_directories(mrfluid_engine PUBLIC $<BUILD_INTERFACE:${MRFLUID_INC
                                                  $<INSTALL_INTERFACE:include>)
 target_link_libraries(mrfluid_engine PUBLIC mrfluid::fmm PRIVATE TBB::tbb
                       $<BUILD_INTERFACE:mrfluid_settings>)
+mrfluid_install_module(mrfluid_engine engine)

@@ -7,3 +7,4 @@ target_include_directories(mrfluid_fmm PUBLIC $<BUILD_INTERFACE:${MRFLUID_INCLUD
 target_link_libraries(mrfluid_fmm PUBLIC TBB::tbb PRIVATE TBB::tbbmalloc $<BUILD_INTERFACE:mrfluid_settings>)
 target_compile_features(mrfluid_fmm PUBLIC cxx_std_20)
 mrfluid_fast_kernels(p2p.cpp expansions.cpp)
+mrfluid_install_module(mrfluid_fmm fmm)

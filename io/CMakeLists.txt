@@ -21,3 +21,4 @@ target_include_directories(mrfluid_io PUBLIC $<BUILD_INTERFACE:${MRFLUID_INCLUDE
 target_link_libraries(mrfluid_io PUBLIC mrfluid::bem mrfluid::dynamics spdlog::spdlog
                       PRIVATE tomlplusplus::tomlplusplus hdf5::hdf5
                       $<BUILD_INTERFACE:mrfluid_settings>)
+mrfluid_install_module(mrfluid_io io)
