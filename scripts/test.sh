@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
 # Quick start, command 2: install dependencies, build and run the test suite twice:
-# a Release build in build/ and an AddressSanitizer + UBSan build in build-asan/.
+# a Release build in build/ and an AddressSanitizer + UBSan build in build-asan/. Between
+# the two, build/ is installed into a temporary prefix and examples/embed, a host project,
+# is built and run against it (scripts/check_install.sh).
 # Exits non-zero on the first failure.
 set -euo pipefail
 
@@ -16,6 +18,9 @@ bash scripts/build.sh build
 
 banner "Release tests (build/)"
 ctest --test-dir build --output-on-failure --no-tests=error -j2
+
+banner "install of build/ and examples/embed against it"
+bash scripts/check_install.sh build
 
 banner "ASan + UBSan build (build-asan/)"
 bash scripts/build.sh build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DMRFLUID_SANITIZE=ON \
