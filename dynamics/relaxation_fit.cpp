@@ -37,6 +37,7 @@ const Model power_law{[](double phi, double n) { return std::pow(phi, -n); },
 // of JᵀJ do not depend on whether t is in s or tau and E in J/m or R²/tau².
 struct Data {
   std::vector<double> x, y;
+  std::vector<double> weight;  // 1/sigma of each point in units of y_scale; 1 unweighted
   double x_scale = 1, y_scale = 1;
 };
 
@@ -66,6 +67,7 @@ Data scaled(std::span<const double> x, std::span<const double> y, bool scale_x, 
   for (std::size_t i = 0; i < x.size(); ++i) {
     d.x.push_back(x[i] / d.x_scale);
     d.y.push_back(y[i] / d.y_scale);
+    d.weight.push_back(1);
   }
   return d;
 }
@@ -160,9 +162,9 @@ void jacobian(const Model& m, const Data& d, double A, double theta, double chai
               Eigen::MatrixXd& J) {
   for (std::size_t i = 0; i < d.x.size(); ++i) {
     const auto row = Eigen::Index(i);
-    J(row, 0) = m.g(d.x[i], theta);
-    J(row, 1) = A * m.dg(d.x[i], theta) * chain;
-    J(row, 2) = 1;
+    J(row, 0) = d.weight[i] * m.g(d.x[i], theta);
+    J(row, 1) = d.weight[i] * A * m.dg(d.x[i], theta) * chain;
+    J(row, 2) = d.weight[i];
   }
 }
 
@@ -179,7 +181,7 @@ struct Residuals {
   int operator()(const Eigen::VectorXd& p, Eigen::VectorXd& r) const {
     const double th = theta(p);
     for (std::size_t i = 0; i < d.x.size(); ++i)
-      r[Eigen::Index(i)] = p[0] * m.g(d.x[i], th) + p[2] - d.y[i];
+      r[Eigen::Index(i)] = d.weight[i] * (p[0] * m.g(d.x[i], th) + p[2] - d.y[i]);
     return 0;
   }
   int df(const Eigen::VectorXd& p, Eigen::MatrixXd& J) const {
@@ -225,9 +227,21 @@ struct Solution {
   FitStatistics stats;
 };
 
+// `sigma`: the standard error of each y, or empty for an unweighted fit.
 Solution fit(const Model& m, std::span<const double> x, std::span<const double> y,
-             const char* what) {
-  const Data d = scaled(x, y, m.positive_theta, what);
+             std::span<const double> sigma, const char* what) {
+  Data d = scaled(x, y, m.positive_theta, what);
+  if (!sigma.empty()) {
+    if (sigma.size() != y.size())
+      throw std::invalid_argument(std::string(what) + ": " + std::to_string(sigma.size()) +
+                                  " standard errors for " + std::to_string(y.size()) + " values");
+    for (std::size_t i = 0; i < sigma.size(); ++i) {
+      if (!(sigma[i] > 0) || !std::isfinite(sigma[i]))
+        throw std::invalid_argument(std::string(what) + ": standard error " + std::to_string(i) +
+                                    " = " + std::to_string(sigma[i]) + " is not a number > 0");
+      d.weight[i] = d.y_scale / sigma[i];
+    }
+  }
   const double theta0 = starting_theta(m, d);
   const Linear start = solve_linear(m, d, theta0);
   Eigen::VectorXd p(kParameters);
@@ -256,11 +270,12 @@ Solution fit(const Model& m, std::span<const double> x, std::span<const double> 
   const double rss = r.squaredNorm();
   const std::size_t dof = d.x.size() - kParameters;
   Eigen::JacobiSVD<Eigen::MatrixXd> svd(J, Eigen::ComputeThinV);
-  const auto& sigma = svd.singularValues();
-  const bool singular = !J.allFinite() || !(sigma[kParameters - 1] > 1e-12 * sigma[0]);
+  const auto& singular_values = svd.singularValues();
+  const bool singular =
+      !J.allFinite() || !(singular_values[kParameters - 1] > 1e-12 * singular_values[0]);
   Eigen::Matrix3d cov = Eigen::Matrix3d::Constant(singular ? kInf : kNaN);
   if (!singular && dof > 0)
-    cov = svd.matrixV() * sigma.cwiseInverse().cwiseAbs2().asDiagonal() *
+    cov = svd.matrixV() * singular_values.cwiseInverse().cwiseAbs2().asDiagonal() *
           svd.matrixV().transpose() * (rss / double(dof));
   if (singular) {
     s.stats.converged = false;
@@ -275,7 +290,8 @@ Solution fit(const Model& m, std::span<const double> x, std::span<const double> 
     s.p[i] = {value[i] * unit[i], std::sqrt(cov(i, i)) * unit[i]};
     for (int j = 0; j < kParameters; ++j) s.stats.covariance[i][j] = cov(i, j) * unit[i] * unit[j];
   }
-  s.stats.rss = rss * d.y_scale * d.y_scale;
+  // Weighted, the sum is chi² (a pure number); unweighted, in y's unit squared.
+  s.stats.rss = sigma.empty() ? rss * d.y_scale * d.y_scale : rss;
   return s;
 }
 
@@ -286,19 +302,20 @@ RelaxationFit relaxation(const Solution& s) {
 }  // namespace
 
 RelaxationFit fit_saturation(std::span<const double> t, std::span<const double> y) {
-  return relaxation(fit(saturation, t, y, "fit of A (1 - exp(-t/t1)) + C"));
+  return relaxation(fit(saturation, t, y, {}, "fit of A (1 - exp(-t/t1)) + C"));
 }
 
 RelaxationFit fit_decay(std::span<const double> t, std::span<const double> y) {
-  return relaxation(fit(decay, t, y, "fit of A exp(-t/t1) + C"));
+  return relaxation(fit(decay, t, y, {}, "fit of A exp(-t/t1) + C"));
 }
 
-PowerLawFit fit_power_law(std::span<const double> phi, std::span<const double> t1) {
+PowerLawFit fit_power_law(std::span<const double> phi, std::span<const double> t1,
+                          std::span<const double> t1_std_error) {
   for (std::size_t i = 0; i < phi.size(); ++i)
     if (!(phi[i] > 0))
       throw std::invalid_argument("fit of A phi^-n + C: area fraction " + std::to_string(i) +
                                   " = " + std::to_string(phi[i]) + " is not > 0");
-  const Solution s = fit(power_law, phi, t1, "fit of A phi^-n + C");
+  const Solution s = fit(power_law, phi, t1, t1_std_error, "fit of A phi^-n + C");
   return {s.p[0], s.p[1], s.p[2], s.stats};
 }
 

@@ -34,7 +34,7 @@ struct FitParameter {
 /// How a fit went: the data, the residual and the solver's verdict.
 struct FitStatistics {
   std::size_t points = 0;  ///< n, the data points fitted
-  double rss = 0;          ///< residual sum of squares at the optimum, in y's unit squared
+  double rss = 0;  ///< residual sum of squares at the optimum, in y's unit squared (chi², weighted)
   int evaluations = 0;     ///< model evaluations of Levenberg–Marquardt
   bool converged = false;  ///< LM met its tolerances and JᵀJ is regular
   std::string status;      ///< the LM verdict in words ("relative reduction too small", ...)
@@ -63,7 +63,11 @@ RelaxationFit fit_saturation(std::span<const double> t, std::span<const double> 
 RelaxationFit fit_decay(std::span<const double> t, std::span<const double> y);
 
 /// t1(phi) ≈ A phi^(−n) + C (seed eq. 4.2) over runs at area fractions phi > 0, at least 3
-/// distinct; throws std::invalid_argument otherwise.
-PowerLawFit fit_power_law(std::span<const double> phi, std::span<const double> t1);
+/// distinct; throws std::invalid_argument otherwise. With `t1_std_error` (the runs' fits'
+/// standard errors, all > 0) each run is weighted by 1/sigma², so that a well-determined t1
+/// counts for more; then stats.rss is chi² = sum ((t1_fit − t1)/sigma)² and the covariance
+/// is still scaled by chi² / (n − 3).
+PowerLawFit fit_power_law(std::span<const double> phi, std::span<const double> t1,
+                          std::span<const double> t1_std_error = {});
 
 }  // namespace mrf::dynamics

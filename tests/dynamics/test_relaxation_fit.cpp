@@ -190,6 +190,43 @@ TEST_CASE("power law across area fractions") {
   CHECK(std::isnan(exact3.n.std_error));
 }
 
+TEST_CASE("power law weighted by the runs' standard errors") {
+  // t1 known to 1 % at low fractions and to 0.01 % at high ones, as the runs' fits give
+  // them (a fast relaxation is sampled by many more relaxation times).
+  const std::vector<double> phi = {0.05, 0.1, 0.15, 0.2, 0.25, 0.3};
+  auto law = [](double p) { return 0.0037 * std::pow(p, -0.95) - 0.01; };
+  std::vector<double> t1, sigma;
+  Noise noise(17);
+  for (double p : phi) {
+    sigma.push_back(law(p) * 0.01 * std::pow(0.05 / p, 2.5));
+    t1.push_back(law(p) + sigma.back() * noise());
+  }
+  const auto fit = mrf::dynamics::fit_power_law(phi, t1, sigma);
+  REQUIRE(fit.stats.converged);
+  check_within(fit.A, 0.0037, 4);
+  check_within(fit.n, 0.95, 4);
+  check_within(fit.C, -0.01, 4);
+  // chi² / (n − 3) estimates 1 when sigma is the noise: chi² of 3 degrees of freedom.
+  CHECK(fit.stats.rss < 15);
+
+  // Equal weights are no weights: the same fit and, the covariance being scaled by
+  // chi² / (n − 3), the same standard errors whatever the common sigma.
+  const std::vector<double> equal(phi.size(), 3e-3);
+  const auto weighted = mrf::dynamics::fit_power_law(phi, t1, equal);
+  const auto plain = mrf::dynamics::fit_power_law(phi, t1);
+  CHECK(weighted.n.value == doctest::Approx(plain.n.value).epsilon(1e-7));
+  CHECK(weighted.n.std_error == doctest::Approx(plain.n.std_error).epsilon(1e-6));
+  CHECK(weighted.A.std_error == doctest::Approx(plain.A.std_error).epsilon(1e-6));
+  // ... and a different fit from the weighted one.
+  CHECK(std::abs(plain.n.value - fit.n.value) > 1e-6);
+
+  const std::vector<double> zero = {1e-3, 0.0, 1e-3, 1e-3, 1e-3, 1e-3};
+  CHECK_THROWS_WITH_AS(mrf::dynamics::fit_power_law(phi, t1, zero),
+                       doctest::Contains("standard error 1"), std::invalid_argument);
+  CHECK_THROWS_AS(mrf::dynamics::fit_power_law(phi, t1, std::span(sigma).first(2)),
+                  std::invalid_argument);
+}
+
 TEST_CASE("data that do not determine the parameters are reported, not fitted") {
   const auto t = linspace(0.0, 1.0, 20);
   const std::vector<double> flat(20, 1.5);
