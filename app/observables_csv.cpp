@@ -1,9 +1,14 @@
 #include "observables_csv.hpp"
 
 #include <charconv>
+#include <fstream>
+#include <iterator>
+#include <mrfluid/io/config_error.hpp>
 #include <mrfluid/io/units.hpp>
 #include <stdexcept>
 #include <string>
+
+#include "output_dir.hpp"
 
 namespace mrf::app {
 
@@ -42,16 +47,49 @@ std::vector<std::pair<std::string_view, std::string_view>> observables_units(con
           {"wall_seconds", "s"}};
 }
 
-ObservablesCsv::ObservablesCsv(const std::filesystem::path& file, const io::Case& c)
+ObservablesCsv::ObservablesCsv(const std::filesystem::path& file, const io::Case& c,
+                               std::ios::openmode mode)
     : file_(file),
-      out_(file, std::ios::binary | std::ios::trunc),
+      out_(file, std::ios::binary | mode),
       box_(c.problem.domain == bem::Domain::box),
       time_(io::time_unit(c)),
       length_(io::length_unit(c)),
       energy_(io::energy_unit(c)),
       kinetic_energy_(io::kinetic_energy_unit(c)) {
+  if (!out_) throw std::runtime_error(file_.string() + ": cannot write");
+}
+
+ObservablesCsv::ObservablesCsv(const std::filesystem::path& file, const io::Case& c)
+    : ObservablesCsv(file, c, std::ios::trunc) {
   out_ << kObservablesHeader << '\n' << std::flush;
   if (!out_) throw std::runtime_error(file_.string() + ": cannot write");
+}
+
+ObservablesCsv ObservablesCsv::resume(const std::filesystem::path& file, const io::Case& c,
+                                      long last_step) {
+  std::ifstream in(file, std::ios::binary);
+  if (!in) throw io::ConfigError(file.string() + ": cannot read the observables to continue");
+  const std::string text{std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+  const std::string header = std::string(kObservablesHeader) + '\n';
+  if (text.compare(0, header.size(), header) != 0)
+    throw io::ConfigError(file.string() + ": the first line is not the header of observables.csv");
+  // Whole rows of steps 1, 2, ... up to last_step; the row of a step, once written, is
+  // the same in the continued run, so what follows is dropped and written again.
+  std::size_t end = header.size();
+  long step = 0;
+  while (step < last_step) {
+    const std::size_t newline = text.find('\n', end);
+    if (newline == std::string::npos) break;
+    long row_step = -1;
+    std::from_chars(text.data() + end, text.data() + newline, row_step);
+    if (row_step != step + 1) break;
+    step = row_step, end = newline + 1;
+  }
+  if (step != last_step)
+    throw io::ConfigError(file.string() + ": rows up to step " + std::to_string(step) +
+                          " only, and the checkpoint is at step " + std::to_string(last_step));
+  if (end != text.size()) write_file_atomically(file, std::string_view(text).substr(0, end));
+  return ObservablesCsv(file, c, std::ios::app);
 }
 
 void ObservablesCsv::append(const dynamics::Observables& o) {

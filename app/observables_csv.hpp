@@ -28,11 +28,22 @@ class ObservablesCsv {
   /// Creates `file` (replacing one) and writes the header. Throws std::runtime_error.
   ObservablesCsv(const std::filesystem::path& file, const io::Case& c);
 
+  /// The file of a run continued from a checkpoint at `last_step` (mrfluid run --resume):
+  /// keeps the header and the rows of steps 1 ... last_step, drops the rows written after
+  /// the checkpoint (and a row a crash cut short), and appends after them. Throws
+  /// io::ConfigError naming the file if rows up to last_step are missing.
+  static ObservablesCsv resume(const std::filesystem::path& file, const io::Case& c,
+                               long last_step);
+
   /// One row; mu_eff and mu_eff_flux are left empty in free space, where they do not
   /// exist. Throws std::runtime_error if the write fails.
   void append(const dynamics::Observables& o);
 
+  const std::filesystem::path& path() const { return file_; }
+
  private:
+  ObservablesCsv(const std::filesystem::path& file, const io::Case& c, std::ios::openmode mode);
+
   std::filesystem::path file_;
   std::ofstream out_;
   bool box_;

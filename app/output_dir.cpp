@@ -1,5 +1,8 @@
 #include "output_dir.hpp"
 
+#include <fcntl.h>
+#include <unistd.h>
+
 #include <fstream>
 #include <mrfluid/io/config_error.hpp>
 #include <stdexcept>
@@ -40,6 +43,13 @@ void write_file_atomically(const fs::path& file, std::string_view text) {
     }
   }
   fs::rename(partial, file);
+}
+
+void sync_file(const fs::path& file) {
+  const int fd = ::open(file.c_str(), O_RDONLY);
+  const bool ok = fd >= 0 && ::fsync(fd) == 0;
+  if (fd >= 0) ::close(fd);
+  if (!ok) throw std::runtime_error(file.string() + ": cannot sync the file to disk");
 }
 
 }  // namespace mrf::app

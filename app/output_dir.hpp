@@ -8,8 +8,9 @@
 namespace mrf::app {
 
 /// Every file `mrfluid run` writes into its output directory.
-inline constexpr std::string_view kRunFiles[] = {"config.toml", "observables.csv", "trajectory.h5",
-                                                 "mrfluid.log", "summary.json"};
+inline constexpr std::string_view kRunFiles[] = {
+    "config.toml",   "observables.csv", "trajectory.h5", "trajectory.xmf",
+    "checkpoint.h5", "mrfluid.log",     "summary.json"};
 
 /// Throws io::ConfigError naming `dir` unless it is absent, an empty directory or (with
 /// `force`) any directory: an earlier run's results are never overwritten by accident.
@@ -22,5 +23,10 @@ void prepare_output_directory(const std::filesystem::path& dir, bool force);
 /// Writes `text` to `file` through a temporary file renamed into place, so a reader (or a
 /// crash) never sees half of it. Throws std::runtime_error naming the file.
 void write_file_atomically(const std::filesystem::path& file, std::string_view text);
+
+/// fsync: what was written to `file` is on the disk, not only in the system's cache, so a
+/// checkpoint written after it never refers to data a power cut could lose. Throws
+/// std::runtime_error naming the file.
+void sync_file(const std::filesystem::path& file);
 
 }  // namespace mrf::app

@@ -1,7 +1,10 @@
 #include "trajectory.hpp"
 
 #include <mrfluid/io/units.hpp>
+#include <mrfluid/io/xdmf.hpp>
 #include <vector>
+
+#include "output_dir.hpp"
 
 namespace mrf::app {
 
@@ -9,6 +12,7 @@ io::H5mdHeader trajectory_header(const io::Case& c, std::string author) {
   const auto names = io::unit_names(c);
   io::H5mdHeader h;
   h.particles = c.problem.particles.size();
+  h.dimension = c.output.dimension;
   if (c.problem.domain == bem::Domain::box) {
     const double length = io::length_unit(c);
     h.box_edges = {{c.problem.Lx * length, c.problem.Ly * length}};
@@ -29,6 +33,13 @@ void append_frame(io::H5mdWriter& out, const io::Case& c, const dynamics::Simula
   for (const auto& [mx, my] : sim.dipoles()) dipoles.push_back({mx * dipole, my * dipole});
   const dynamics::Observables& o = sim.observables();
   out.append_frame(o.step, o.t * io::time_unit(c), positions, dipoles, sim.cluster_id());
+}
+
+void write_sidecar(const io::H5mdWriter& trajectory) {
+  const auto& h5 = trajectory.path();
+  std::filesystem::path xmf = h5;
+  xmf.replace_extension(".xmf");
+  write_file_atomically(xmf, io::xdmf_text(h5, h5.filename().string()));
 }
 
 }  // namespace mrf::app

@@ -275,8 +275,10 @@ void Simulation::restore(const State& s) {
   if (!m.current.ok)
     throw std::invalid_argument("restore: the saved configuration is not admissible");
   // The saved first stage makes the continued run take exactly the steps the
-  // uninterrupted one would have.
+  // uninterrupted one would have; the saved densities, not those of this re-solve (which
+  // may differ within the GMRES tolerance), start the next solves from the same guess.
   if (s.velocities.size() == m.current.v_raw.size()) m.current.v_raw = s.velocities;
+  if (s.densities.size() == m.current.densities.size()) m.current.densities = s.densities;
   m.observe(0, m.problem);
   m.obs.dt = s.dt;
 }

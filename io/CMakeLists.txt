@@ -10,7 +10,8 @@ find_package(HDF5 REQUIRED COMPONENTS C)
 find_package(spdlog REQUIRED)
 
 add_library(mrfluid_io
-  config.cpp schema.cpp positions_file.cpp units.cpp h5md_writer.cpp logging.cpp
+  config.cpp schema.cpp positions_file.cpp units.cpp h5md_writer.cpp checkpoint.cpp xdmf.cpp
+  logging.cpp
   detail/case_table.cpp detail/overrides.cpp detail/suggest.cpp detail/hdf5.cpp)
 add_library(mrfluid::io ALIAS mrfluid_io)
 set_target_properties(mrfluid_io PROPERTIES EXPORT_NAME io OUTPUT_NAME mrfluid_io)

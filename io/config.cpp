@@ -146,6 +146,11 @@ Case build_case(const CaseTable& t) {
   c.solver = build_solver_options(t);
   c.dynamics = build_dynamics_options(t, scales);
   c.output.every = t.integer("output.every");
+  c.output.dimension = t.integer("output.dimension");
+  if (c.output.dimension != 2 && c.output.dimension != 3)
+    t.bad("output.dimension", "expected 2 or 3");
+  c.output.checkpoint_every_steps = t.integer("output.checkpoint_every_steps");
+  c.output.checkpoint_seconds = t.number("output.checkpoint_seconds");
   std::ostringstream merged, json;
   merged << t.root();
   c.merged_config = merged.str();

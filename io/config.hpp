@@ -27,7 +27,11 @@ enum class Purpose { solve, run };
 
 /// [output] of the case file: what `mrfluid run` writes (docs/output.md).
 struct OutputOptions {
-  int every = 1;  ///< a trajectory frame every this many accepted steps
+  int every = 1;      ///< a trajectory frame every this many accepted steps
+  int dimension = 2;  ///< 2, or 3: z = 0 added to the trajectory's vectors
+  /// A checkpoint every this many accepted steps or wall seconds, whichever comes first.
+  int checkpoint_every_steps = 100;
+  double checkpoint_seconds = 600;
 };
 
 struct Case {

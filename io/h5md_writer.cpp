@@ -4,11 +4,12 @@
 //     author                   name
 //     creator                  name = "mrfluid", version
 //   /particles/all
-//     box                      dimension = 2, boundary = ["none", "none"]; edges [Lx, Ly]
-//     position/{step, time, value [frames][N][2]}
-//     dipole/{step, time, value [frames][N][2]}     step, time: hard links to position's
+//     box                      dimension = D, boundary = ["none", ...]; edges [Lx, Ly(, 0)]
+//     position/{step, time, value [frames][N][D]}   D = 2, or 3 with z = 0
+//     dipole/{step, time, value [frames][N][D]}     step, time: hard links to position's
 //     chain_id/{step, time, value [frames][N]}
 //   /observables/<name>/{step, time, value [rows]}
+#include <algorithm>
 #include <map>
 #include <mrfluid/io/detail/hdf5.hpp>
 #include <mrfluid/io/h5md_writer.hpp>
@@ -45,12 +46,27 @@ struct Series {
     const long long s = step_number;
     step.append(&s);
   }
+
+  // Rows up to and including `last_step`; the rest, and the rows of a half-written
+  // append (value and time are written before step), go.
+  void truncate_after(long last_step) {
+    const auto steps = detail::h5::read_integers(step.id(), ".");
+    const auto keep =
+        hsize_t(std::upper_bound(steps.begin(), steps.end(), last_step) - steps.begin());
+    step.truncate(keep);
+    time.truncate(keep);
+    value.truncate(keep);
+    if (time.rows() != keep || value.rows() != keep)
+      throw std::runtime_error("step, time and value of a series have different lengths");
+  }
 };
 
 struct H5mdWriter::Impl {
   std::filesystem::path path;
   detail::h5::Handle file;
   std::size_t particles = 0;
+  int dimension = 2;
+  long last_step = -1;  // of the last frame
   std::string time_unit;
   Series position;
   detail::h5::Extensible dipole, chain_id;  // share position's step and time
@@ -87,11 +103,13 @@ void write_header(H5mdWriter::Impl& m, const H5mdHeader& h) {
   const auto particles = detail::h5::create_group(f, "particles");
   const auto all = detail::h5::create_group(particles.get(), "all");
   const auto box = detail::h5::create_group(all.get(), "box");
-  detail::h5::write_attribute(box.get(), "dimension", 2);
-  const std::string_view boundary[] = {"none", "none"};  // walls or free space: not periodic
-  detail::h5::write_attribute(box.get(), "boundary", boundary);
+  const auto D = hsize_t(m.dimension);
+  detail::h5::write_attribute(box.get(), "dimension", m.dimension);
+  const std::string_view boundary[] = {"none", "none", "none"};  // walls or free: not periodic
+  detail::h5::write_attribute(box.get(), "boundary", std::span(boundary, D));
   if (h.box_edges) {
-    detail::h5::write_dataset(box.get(), "edges", *h.box_edges, {2});
+    const double lengths[] = {(*h.box_edges)[0], (*h.box_edges)[1], 0.0};  // z = 0 in 3D
+    detail::h5::write_dataset(box.get(), "edges", std::span(lengths, D), {D});
     const detail::h5::Handle edges(H5Dopen2(box.get(), "edges", H5P_DEFAULT), H5Dclose,
                                    "open box/edges");
     detail::h5::write_attribute(edges.get(), "unit", h.length_unit);
@@ -102,7 +120,7 @@ void write_header(H5mdWriter::Impl& m, const H5mdHeader& h) {
   create_clock(m.position, position.get(), h.time_unit);
   // One frame per chunk: a frame is written, flushed and read as a whole.
   m.position.value =
-      Extensible::create(position.get(), "value", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, {n, 2}, 1);
+      Extensible::create(position.get(), "value", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, {n, D}, 1);
   detail::h5::write_attribute(m.position.value.id(), "unit", h.length_unit);
 
   auto shared_clock = [&](const char* name) {
@@ -117,7 +135,7 @@ void write_header(H5mdWriter::Impl& m, const H5mdHeader& h) {
   };
   const auto dipole = shared_clock("dipole");
   m.dipole =
-      Extensible::create(dipole.get(), "value", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, {n, 2}, 1);
+      Extensible::create(dipole.get(), "value", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, {n, D}, 1);
   detail::h5::write_attribute(m.dipole.id(), "unit", h.dipole_unit);
   const auto chain_id = shared_clock("chain_id");
   m.chain_id = Extensible::create(chain_id.get(), "value", H5T_STD_I32LE, H5T_NATIVE_INT, {n}, 1);
@@ -131,13 +149,46 @@ void open_layout(H5mdWriter::Impl& m) {
   m.position.value = Extensible::open(position.get(), "value", H5T_NATIVE_DOUBLE);
   m.time_unit = detail::h5::read_string_attribute(m.position.time.id(), "unit");
   const auto& row = m.position.value.row();
-  if (row.size() != 2 || row[1] != 2)
-    throw std::runtime_error("position/value is not of shape [frames][N][2]");
+  if (row.size() != 2 || (row[1] != 2 && row[1] != 3))
+    throw std::runtime_error("position/value is not of shape [frames][N][2 or 3]");
   m.particles = row[0];
+  m.dimension = int(row[1]);
+  const auto steps = detail::h5::read_integers(position.get(), "step");
+  if (!steps.empty()) m.last_step = long(steps.back());
   const auto dipole = detail::h5::open_group(f, std::string(kParticles) + "/dipole");
   m.dipole = Extensible::open(dipole.get(), "value", H5T_NATIVE_DOUBLE);
   const auto chain_id = detail::h5::open_group(f, std::string(kParticles) + "/chain_id");
   m.chain_id = Extensible::open(chain_id.get(), "value", H5T_NATIVE_INT);
+  if (m.dipole.row() != row || m.chain_id.row() != std::vector<hsize_t>{row[0]})
+    throw std::runtime_error("dipole or chain_id does not match the shape of position");
+
+  if (!detail::h5::exists(f, "observables")) return;
+  const auto observables = detail::h5::open_group(f, "observables");
+  H5G_info_t info;
+  detail::h5::check(H5Gget_info(observables.get(), &info), "list /observables");
+  for (hsize_t i = 0; i < info.nlinks; ++i) {
+    char name[256] = {};
+    detail::h5::check(H5Lget_name_by_idx(observables.get(), ".", H5_INDEX_NAME, H5_ITER_INC, i,
+                                         name, sizeof name, H5P_DEFAULT),
+                      "list /observables");
+    const auto group = detail::h5::open_group(observables.get(), name);
+    Series s;
+    s.step = Extensible::open(group.get(), "step", H5T_NATIVE_LLONG);
+    s.time = Extensible::open(group.get(), "time", H5T_NATIVE_DOUBLE);
+    s.value = Extensible::open(group.get(), "value", H5T_NATIVE_DOUBLE);
+    m.observables.emplace(name, std::move(s));
+  }
+}
+
+// Rows of [N][2] as rows of [N][D], z = 0.
+std::vector<double> padded(std::span<const H5mdWriter::Vec2> v, int dimension) {
+  std::vector<double> out;
+  out.reserve(v.size() * std::size_t(dimension));
+  for (const auto& [x, y] : v) {
+    out.push_back(x), out.push_back(y);
+    if (dimension == 3) out.push_back(0.0);
+  }
+  return out;
 }
 
 }  // namespace
@@ -157,9 +208,13 @@ H5mdWriter::~H5mdWriter() {
 H5mdWriter H5mdWriter::create(const std::filesystem::path& file, const H5mdHeader& header) {
   if (header.particles == 0)
     throw std::invalid_argument(file.string() + ": an H5MD trajectory needs at least 1 particle");
+  if (header.dimension != 2 && header.dimension != 3)
+    throw std::invalid_argument(file.string() + ": dimension " + std::to_string(header.dimension) +
+                                ", expected 2 or 3");
   auto m = std::make_unique<Impl>();
   m->path = file;
   m->particles = header.particles;
+  m->dimension = header.dimension;
   m->time_unit = header.time_unit;
   guarded(file, [&] {
     m->file = detail::h5::Handle(H5Fcreate(file.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT),
@@ -192,9 +247,10 @@ void H5mdWriter::append_frame(long step, double time, std::span<const Vec2> posi
         std::to_string(dipoles.size()) + ", " + std::to_string(chain_ids.size()));
   guarded(m.path, [&] {
     m.id();
-    m.dipole.append(dipoles.data());
+    m.dipole.append(padded(dipoles, m.dimension).data());
     m.chain_id.append(chain_ids.data());
-    m.position.append(step, time, positions.data());
+    m.position.append(step, time, padded(positions, m.dimension).data());
+    m.last_step = step;
     detail::h5::check(H5Fflush(m.file.get(), H5F_SCOPE_GLOBAL), "flush");
   });
 }
@@ -246,12 +302,42 @@ void H5mdWriter::close() {
   });
 }
 
+void H5mdWriter::truncate_after(long step) {
+  Impl& m = *impl_;
+  guarded(m.path, [&] {
+    m.id();
+    m.position.truncate_after(step);
+    const hsize_t frames = m.position.step.rows();
+    const auto steps = detail::h5::read_integers(m.position.step.id(), ".");
+    m.last_step = steps.empty() ? -1 : long(steps.back());
+    m.dipole.truncate(frames);
+    m.chain_id.truncate(frames);
+    if (m.dipole.rows() != frames || m.chain_id.rows() != frames)
+      throw std::runtime_error("dipole or chain_id has fewer frames than position");
+    for (auto& [name, series] : m.observables) series.truncate_after(step);
+    detail::h5::check(H5Fflush(m.file.get(), H5F_SCOPE_GLOBAL), "flush");
+  });
+}
+
 std::size_t H5mdWriter::frames() const {
   return std::size_t(impl_->position.step.rows());
 }
 
+long H5mdWriter::last_frame_step() const {
+  return impl_->last_step;
+}
+
 std::size_t H5mdWriter::particles() const {
   return impl_->particles;
+}
+
+int H5mdWriter::dimension() const {
+  return impl_->dimension;
+}
+
+std::size_t H5mdWriter::observable_rows(std::string_view name) const {
+  const auto it = impl_->observables.find(name);
+  return it == impl_->observables.end() ? 0 : std::size_t(it->second.step.rows());
 }
 
 const std::filesystem::path& H5mdWriter::path() const {

@@ -2,7 +2,8 @@
 // A trajectory file in the H5MD 1.1 layout (https://www.nongnu.org/h5md/h5md.html), the
 // HDF5 format MD codes and their readers share: /h5md (version, author, creator),
 // /particles/all/{box, position, dipole, chain_id} as time-dependent elements (step,
-// time, value [frames][N][...]) with `unit` attributes, and /observables/<name>. Plain
+// time, value [frames][N][...]) with `unit` attributes, and /observables/<name>. 2D, or
+// 3D with z = 0 for readers that assume three dimensions (output.dimension). Plain
 // spans in, no HDF5 types out (the public header carries none), no dependency on the
 // dynamics. Every frame is flushed to disk, so after a crash the file holds every frame
 // appended before it. docs/output.md describes the layout and how to read it.
@@ -26,6 +27,8 @@ namespace mrf::io {
 /// What a new file records once, before its first frame.
 struct H5mdHeader {
   std::size_t particles = 0;  ///< N, fixed for the file; at least 1
+  /// 2, or 3: positions, dipoles and box edges get z = 0 (box dimension 3).
+  int dimension = 2;
   /// Container [0, Lx] x [0, Ly] (box/edges); none: free space (no edges written).
   std::optional<std::array<double, 2>> box_edges = std::nullopt;
   std::string author = "unknown";  ///< /h5md/author name
@@ -43,8 +46,8 @@ class H5mdWriter {
   /// Throws std::runtime_error naming the file if HDF5 fails, std::invalid_argument for
   /// a header without particles.
   static H5mdWriter create(const std::filesystem::path& file, const H5mdHeader& header);
-  /// A file that create() made, to append to (a continued run): N, units and the
-  /// observables written so far are read from it.
+  /// A file that create() made, to append to (a continued run): N, dimension, units and
+  /// the observables written so far are read from it.
   static H5mdWriter open(const std::filesystem::path& file);
 
   H5mdWriter(H5mdWriter&&) noexcept;
@@ -52,7 +55,8 @@ class H5mdWriter {
   ~H5mdWriter();  ///< closes; errors on closing are swallowed here, not in close()
 
   /// One frame of /particles/all/{position, dipole, chain_id} at `step` and `time`; each
-  /// span has N entries (std::invalid_argument otherwise). Flushes the file.
+  /// span has N entries (std::invalid_argument otherwise), padded with z = 0 in 3D.
+  /// Flushes the file.
   void append_frame(long step, double time, std::span<const Vec2> positions,
                     std::span<const Vec2> dipoles, std::span<const int> chain_ids);
   /// One scalar of /observables/<name>/{step, time, value}, created at its first use
@@ -64,8 +68,18 @@ class H5mdWriter {
   /// Flushes and closes; later appends throw std::logic_error.
   void close();
 
+  /// Drops every frame and observable row after `step`, and what a crash left of a frame
+  /// half written, so that a run continued from a checkpoint at `step` appends without a
+  /// doubled frame. Flushes. Throws std::runtime_error if the datasets of an element do
+  /// not agree on their length below that (a damaged file).
+  void truncate_after(long step);
+
   std::size_t frames() const;     ///< frames in the file
+  long last_frame_step() const;   ///< step of the last frame; -1 without frames
   std::size_t particles() const;  ///< N
+  int dimension() const;          ///< 2 or 3
+  /// Rows of /observables/<name> (0 if it does not exist).
+  std::size_t observable_rows(std::string_view name) const;
   const std::filesystem::path& path() const;
 
   struct Impl;

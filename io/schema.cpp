@@ -193,6 +193,24 @@ const KeySpec kSchema[] = {
      .default_value = "1",
      .meaning = "`mrfluid run` writes a trajectory frame every this many accepted steps; the "
                 "initial and the last state always (docs/output.md)"},
+    {.path = "output.dimension",
+     .type = integer,
+     .range = Range::at_least_one,
+     .default_value = "2",
+     .meaning = "2 or 3: with 3, trajectory.h5 and trajectory.xmf hold positions, dipoles and "
+                "box edges with z = 0 added, for readers that assume 3D (docs/output.md)"},
+    {.path = "output.checkpoint_every_steps",
+     .type = integer,
+     .range = Range::at_least_one,
+     .default_value = "100",
+     .meaning = "`mrfluid run` writes checkpoint.h5 every this many accepted steps (and at the "
+                "start and the end), so that `--resume` loses at most these (docs/output.md)"},
+    {.path = "output.checkpoint_seconds",
+     .type = number,
+     .range = Range::positive,
+     .default_value = "600.0",
+     .meaning = "in seconds of wall-clock time, not simulated time: a checkpoint also once this "
+                "long has passed since the last one, whichever of the two comes first"},
 };
 
 std::string_view range_text(Range range) {

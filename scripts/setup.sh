@@ -10,6 +10,7 @@ PACKAGES=(
   libtbb-dev libeigen3-dev libhdf5-dev libspdlog-dev doctest-dev
   libtomlplusplus-dev libcli11-dev nlohmann-json3-dev libbenchmark-dev
   python3 python3-h5py python3-matplotlib python3-numpy
+  paraview python3-paraview
 )
 
 missing=()

@@ -127,6 +127,87 @@ std::string read_string_attribute(hid_t object, const std::string& name) {
   return text.substr(0, text.find('\0'));
 }
 
+void write_attribute(hid_t object, const std::string& name, long long value) {
+  write_attribute_data(object, name, H5T_STD_I64LE, H5T_NATIVE_LLONG, {}, &value);
+}
+
+void write_attribute(hid_t object, const std::string& name, double value) {
+  write_attribute_data(object, name, H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, {}, &value);
+}
+
+namespace {
+
+template <class T>
+T read_scalar_attribute(hid_t object, const std::string& name, hid_t memory_type) {
+  const Handle attribute(H5Aopen(object, name.c_str(), H5P_DEFAULT), H5Aclose,
+                         "open attribute " + name);
+  const Handle space(H5Aget_space(attribute.get()), H5Sclose, "read the shape of " + name);
+  if (H5Sget_simple_extent_npoints(space.get()) != 1)
+    throw std::runtime_error("attribute " + name + " is not a scalar");
+  T value{};
+  check(H5Aread(attribute.get(), memory_type, &value), "read attribute " + name);
+  return value;
+}
+
+template <class T>
+std::vector<T> read_all(hid_t parent, const std::string& name, hid_t memory_type) {
+  std::size_t count = 1;
+  for (hsize_t n : dataset_shape(parent, name)) count *= std::size_t(n);
+  std::vector<T> values(count);
+  const Handle dataset(H5Dopen2(parent, name.c_str(), H5P_DEFAULT), H5Dclose, "open " + name);
+  if (count > 0)
+    check(H5Dread(dataset.get(), memory_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data()),
+          "read " + name);
+  return values;
+}
+
+}  // namespace
+
+long long read_integer_attribute(hid_t object, const std::string& name) {
+  return read_scalar_attribute<long long>(object, name, H5T_NATIVE_LLONG);
+}
+
+double read_double_attribute(hid_t object, const std::string& name) {
+  return read_scalar_attribute<double>(object, name, H5T_NATIVE_DOUBLE);
+}
+
+bool has_attribute(hid_t object, const std::string& name) {
+  return H5Aexists(object, name.c_str()) > 0;
+}
+
+std::vector<hsize_t> dataset_shape(hid_t parent, const std::string& name) {
+  const Handle dataset(H5Dopen2(parent, name.c_str(), H5P_DEFAULT), H5Dclose, "open " + name);
+  const Handle space(H5Dget_space(dataset.get()), H5Sclose, "read the shape of " + name);
+  const int rank = H5Sget_simple_extent_ndims(space.get());
+  check(rank, "read the rank of " + name);
+  std::vector<hsize_t> dims(std::size_t(rank), 0);
+  check(H5Sget_simple_extent_dims(space.get(), dims.data(), nullptr), "read the shape of " + name);
+  return dims;
+}
+
+std::vector<double> read_doubles(hid_t parent, const std::string& name) {
+  return read_all<double>(parent, name, H5T_NATIVE_DOUBLE);
+}
+
+std::vector<long long> read_integers(hid_t parent, const std::string& name) {
+  return read_all<long long>(parent, name, H5T_NATIVE_LLONG);
+}
+
+void write_text(hid_t parent, const std::string& name, std::string_view text) {
+  const Handle space = dataspace({text.size()});
+  const Handle dataset(H5Dcreate2(parent, name.c_str(), H5T_STD_U8LE, space.get(), H5P_DEFAULT,
+                                  H5P_DEFAULT, H5P_DEFAULT),
+                       H5Dclose, "create dataset " + name);
+  if (!text.empty())
+    check(H5Dwrite(dataset.get(), H5T_NATIVE_UCHAR, H5S_ALL, H5S_ALL, H5P_DEFAULT, text.data()),
+          "write dataset " + name);
+}
+
+std::string read_text(hid_t parent, const std::string& name) {
+  const auto bytes = read_all<unsigned char>(parent, name, H5T_NATIVE_UCHAR);
+  return std::string(bytes.begin(), bytes.end());
+}
+
 void write_dataset(hid_t parent, const std::string& name, std::span<const double> values,
                    const std::vector<hsize_t>& dims) {
   const Handle space = dataspace(dims);
@@ -183,6 +264,14 @@ void Extensible::append(const void* data) {
                  data),
         "write a row of " + name_);
   ++rows_;
+}
+
+void Extensible::truncate(hsize_t rows) {
+  if (rows >= rows_) return;
+  std::vector<hsize_t> dims = {rows};
+  dims.insert(dims.end(), row_.begin(), row_.end());
+  check(H5Dset_extent(dataset_.get(), dims.data()), "shrink " + name_);
+  rows_ = rows;
 }
 
 }  // namespace mrf::io::detail::h5

@@ -2,7 +2,8 @@
 // The few pieces of the HDF5 C API that the H5MD writer needs, made safe: handles that
 // close themselves, errors as exceptions instead of return codes, string and integer
 // attributes, and datasets that grow by one row at a time along their first dimension.
-// Internal to io: only h5md_writer.cpp includes it, so no public header carries HDF5.
+// Internal to io: only io's .cpp files (h5md_writer, checkpoint, xdmf) include it, so no
+// public header carries HDF5.
 #include <hdf5.h>
 
 #include <span>
@@ -58,10 +59,27 @@ void write_attribute(hid_t object, const std::string& name,
 void write_attribute(hid_t object, const std::string& name, std::span<const int> values);
 void write_attribute(hid_t object, const std::string& name, int value);  ///< scalar
 std::string read_string_attribute(hid_t object, const std::string& name);
+/// Scalar numeric attributes, stored as int64 and float64.
+void write_attribute(hid_t object, const std::string& name, long long value);
+void write_attribute(hid_t object, const std::string& name, double value);
+long long read_integer_attribute(hid_t object, const std::string& name);
+double read_double_attribute(hid_t object, const std::string& name);
+bool has_attribute(hid_t object, const std::string& name);
 
 /// A small fixed dataset: `values` of shape `dims`, doubles.
 void write_dataset(hid_t parent, const std::string& name, std::span<const double> values,
                    const std::vector<hsize_t>& dims);
+
+/// The shape of dataset `name` under `parent`.
+std::vector<hsize_t> dataset_shape(hid_t parent, const std::string& name);
+/// A whole dataset read as doubles or int64 (any stored numeric type converts), or as
+/// the bytes of a text written by write_text.
+std::vector<double> read_doubles(hid_t parent, const std::string& name);
+std::vector<long long> read_integers(hid_t parent, const std::string& name);
+/// Text of any length (a config file) as a dataset of bytes: attributes are limited to
+/// 64 KiB.
+void write_text(hid_t parent, const std::string& name, std::string_view text);
+std::string read_text(hid_t parent, const std::string& name);
 
 /// A dataset of shape [rows, row...] that grows by appending rows; chunked by
 /// `chunk_rows` rows so that a frame is one chunk.
@@ -76,6 +94,9 @@ class Extensible {
 
   /// Appends one row of memory_type values (row's product of them).
   void append(const void* data);
+  /// Keeps the first `rows` rows (fewer than rows()), dropping the rest: a continued run
+  /// removes what was written after its checkpoint.
+  void truncate(hsize_t rows);
   hsize_t rows() const { return rows_; }
   const std::vector<hsize_t>& row() const { return row_; }
   hid_t id() const { return dataset_.get(); }

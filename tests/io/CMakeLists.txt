@@ -40,3 +40,24 @@ set(check_run ${h5py_python} ${CMAKE_CURRENT_SOURCE_DIR}/check_run.py)
 foreach(mode run force check si)
   add_test(NAME app_run_${mode} COMMAND ${check_run} ${mode} ${mrfluid} ${data}/tiny_run.toml)
 endforeach()
+
+# Checkpoints and mrfluid run --resume (issue 5): the checkpoint file's round trip, then
+# check_resume.py end to end: a SIGKILL at a random moment and --resume against an
+# uninterrupted run, the refusals of --resume, output.dimension = 3, and trajectory.xmf,
+# read by ParaView's pvpython (Debian python3-paraview) where it is installed.
+mrfluid_test(test_io_checkpoint test_checkpoint.cpp)
+target_link_libraries(test_io_checkpoint PRIVATE hdf5::hdf5)
+set(check_resume ${h5py_python} ${CMAKE_CURRENT_SOURCE_DIR}/check_resume.py)
+foreach(mode kill errors dim3)
+  add_test(NAME app_resume_${mode} COMMAND ${check_resume} ${mode} ${mrfluid}
+                                           ${data}/tiny_run.toml)
+endforeach()
+find_program(PVPYTHON pvpython)
+if(PVPYTHON)
+  add_test(NAME app_run_xdmf COMMAND ${check_resume} xdmf ${mrfluid} ${data}/tiny_run.toml
+                                     ${PVPYTHON})
+else()
+  # Still the XML against the HDF5 file; the ParaView half needs python3-paraview.
+  message(WARNING "pvpython not found (python3-paraview): app_run_xdmf checks the XML only")
+  add_test(NAME app_run_xdmf COMMAND ${check_resume} xdmf ${mrfluid} ${data}/tiny_run.toml)
+endif()

@@ -1,15 +1,18 @@
 // The H5MD writer (io/h5md_writer.hpp): the layout of H5MD 1.1 (groups, attributes,
 // shapes, units, shared step/time), frames and observables read back as written through
-// the HDF5 C API, appending to an existing file, and its errors.
+// the HDF5 C API, appending to an existing file, cutting it back to a checkpoint's step,
+// the 3D padding, its errors, and the XDMF sidecar made from it (io/xdmf.hpp).
 #include <doctest/doctest.h>
 #include <hdf5.h>
-#include <unistd.h>
 
 #include <filesystem>
 #include <mrfluid/io/h5md_writer.hpp>
+#include <mrfluid/io/xdmf.hpp>
 #include <stdexcept>
 #include <string>
 #include <vector>
+
+#include "temp_dir.hpp"
 
 using mrf::io::H5mdHeader;
 using mrf::io::H5mdWriter;
@@ -19,11 +22,9 @@ namespace {
 
 namespace fs = std::filesystem;
 
-// A fresh directory for one test's files, removed afterwards.
-struct TempDir {
-  fs::path path = fs::temp_directory_path() / ("mrfluid_h5md_" + std::to_string(::getpid()));
-  TempDir() { fs::create_directories(path); }
-  ~TempDir() { fs::remove_all(path); }
+// A fresh directory per test case.
+struct TempDir : mrf::io::testing::TempDir {
+  TempDir() : mrf::io::testing::TempDir("mrfluid_h5md_") {}
 };
 
 // Read-only access to what the writer wrote.
@@ -223,4 +224,91 @@ TEST_CASE("h5md: errors name the file") {
           std::string::npos);
   }
   CHECK_THROWS_AS(H5mdWriter::open(dir.path / "missing.h5"), std::runtime_error);
+}
+
+TEST_CASE("h5md: truncate_after drops the frames and rows after a step, appending goes on") {
+  TempDir dir;
+  const fs::path file = dir.path / "t.h5";
+  {
+    H5mdWriter out = H5mdWriter::create(file, box_header());
+    for (long step = 0; step <= 6; ++step) {
+      if (step > 0) out.append_observable("mu_eff", step, 0.5 * double(step), double(step));
+      if (step % 2 == 0) out.append_frame(step, 0.5 * double(step), kPositions, kDipoles, kChains);
+    }
+    CHECK(out.last_frame_step() == 6);
+  }
+  {
+    H5mdWriter out = H5mdWriter::open(file);
+    CHECK(out.frames() == 4);
+    CHECK(out.observable_rows("mu_eff") == 6);
+    CHECK(out.observable_rows("nothing") == 0);
+    out.truncate_after(3);
+    CHECK(out.frames() == 2);
+    CHECK(out.last_frame_step() == 2);
+    CHECK(out.observable_rows("mu_eff") == 3);
+    out.append_observable("mu_eff", 4, 2.0, 40.0);
+    out.append_frame(4, 2.0, kPositions, kDipoles, kChains);
+  }
+  const Reader r(file);
+  CHECK(r.values<long long>("/particles/all/position/step", H5T_NATIVE_LLONG) ==
+        std::vector<long long>{0, 2, 4});
+  CHECK(r.doubles("/particles/all/position/time") == std::vector<double>{0.0, 1.0, 2.0});
+  CHECK(r.shape("/particles/all/position/value") == std::vector<hsize_t>{3, 3, 2});
+  CHECK(r.shape("/particles/all/dipole/value") == std::vector<hsize_t>{3, 3, 2});
+  CHECK(r.shape("/particles/all/chain_id/value") == std::vector<hsize_t>{3, 3});
+  CHECK(r.doubles("/observables/mu_eff/value") == std::vector<double>{1.0, 2.0, 3.0, 40.0});
+  CHECK(r.values<long long>("/observables/mu_eff/step", H5T_NATIVE_LLONG) ==
+        std::vector<long long>{1, 2, 3, 4});
+}
+
+TEST_CASE("h5md: dimension 3 pads positions, dipoles and box edges with z = 0") {
+  TempDir dir;
+  const fs::path file = dir.path / "t3.h5";
+  H5mdHeader h = box_header();
+  h.dimension = 3;
+  {
+    H5mdWriter out = H5mdWriter::create(file, h);
+    out.append_frame(0, 0.0, kPositions, kDipoles, kChains);
+  }
+  CHECK(H5mdWriter::open(file).dimension() == 3);
+  {
+    const Reader r(file);
+    CHECK(r.ints("/particles/all/box", "dimension") == std::vector<int>{3});
+    CHECK(r.doubles("/particles/all/box/edges") == std::vector<double>{12.0, 10.0, 0.0});
+    CHECK(r.shape("/particles/all/position/value") == std::vector<hsize_t>{1, 3, 3});
+    CHECK(r.doubles("/particles/all/position/value") ==
+          std::vector<double>{1, 2, 0, 3, 4, 0, 5, 6, 0});
+    CHECK(r.doubles("/particles/all/dipole/value") ==
+          std::vector<double>{0.1, -1, 0, 0.2, -2, 0, 0.3, -3, 0});
+  }
+  const std::string xml = mrf::io::xdmf_text(file, "t3.h5");
+  CHECK(xml.find("GeometryType=\"XYZ\"") != std::string::npos);
+  CHECK(xml.find("Dimensions=\"1 3 3\"") != std::string::npos);
+  h.dimension = 4;
+  CHECK_THROWS_AS(H5mdWriter::create(dir.path / "t4.h5", h), std::invalid_argument);
+}
+
+TEST_CASE("xdmf: one Polyvertex grid per frame, hyperslabs into the H5MD datasets") {
+  TempDir dir;
+  const fs::path file = dir.path / "t.h5";
+  H5mdWriter out = H5mdWriter::create(file, box_header());
+  out.append_frame(0, 0.0, kPositions, kDipoles, kChains);
+  out.append_frame(3, 0.25, kPositions, kDipoles, kChains);
+  // Read while the writer holds the file open, as `mrfluid run` does at a checkpoint.
+  const std::string xml = mrf::io::xdmf_text(file, "t.h5");
+  auto count = [&](const std::string& what) {
+    std::size_t n = 0;
+    for (auto at = xml.find(what); at != std::string::npos; at = xml.find(what, at + 1)) ++n;
+    return n;
+  };
+  CHECK(count("TopologyType=\"Polyvertex\" NumberOfElements=\"3\"") == 2);
+  CHECK(count("GeometryType=\"XY\"") == 2);
+  CHECK(count("<Time Value=\"0\"/>") == 1);
+  CHECK(count("<Time Value=\"0.25\"/>") == 1);
+  CHECK(count(">1 0 0  1 1 1  1 3 2<") == 2);  // frame 1 of position and of dipole
+  CHECK(count(">1 0  1 1  1 3<") == 1);        // frame 1 of chain_id
+  CHECK(count("Dimensions=\"2 3 2\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">"
+              "t.h5:/particles/all/position/value<") == 2);
+  CHECK(count("t.h5:/particles/all/chain_id/value") == 2);
+  CHECK_THROWS_AS(mrf::io::xdmf_text(dir.path / "missing.h5", "missing.h5"), std::runtime_error);
 }

@@ -1,0 +1,292 @@
+"""End-to-end tests of checkpoints, `mrfluid run --resume`, the XDMF sidecar and the 3D
+switch (ctest runs one mode per test; see CMakeLists.txt).
+
+  check_resume.py kill MRFLUID CASE      a run killed with SIGKILL at a random moment (seeded)
+                                         leaves a trajectory.h5 that h5py reads; --resume,
+                                         killed again and resumed again, ends with the same
+                                         final positions as an uninterrupted run (exactly:
+                                         the densities are restored bitwise and the FMM is
+                                         deterministic), observables.csv has steps 1..n once
+                                         each and the frames' steps increase strictly
+  check_resume.py errors MRFLUID CASE    --resume of no directory, of one without a
+                                         checkpoint, with a changed config.toml or with a
+                                         case file exits 2 with a clear message and changes
+                                         nothing; a finished run's resume says it is complete
+  check_resume.py dim3 MRFLUID CASE      output.dimension = 3: positions, dipoles and box
+                                         edges with z = 0, box dimension 3, XYZ in the .xmf
+  check_resume.py xdmf MRFLUID CASE [PVPYTHON]
+                                         trajectory.xmf as XML against the HDF5 file's shapes;
+                                         with PVPYTHON, ParaView's XDMF reader opens it and
+                                         finds the particles of the last frame
+Needs h5py (python3-h5py).
+"""
+import csv
+import json
+import os
+import random
+import shutil
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+import xml.etree.ElementTree as ET
+
+import h5py
+import numpy as np
+
+from check_run import mrfluid, text  # beside this file
+
+# Seconds, not more: a coarse solver (the same numbers are compared whatever the accuracy)
+# and the threads of CI.
+FAST = ["--threads", "2", "--set", "solver.accuracy=1e-2"]
+# Frames and checkpoints out of step with each other, so that a kill can fall between a
+# frame and the next checkpoint.
+SETS = ["--set", "dynamics.t_end=1.0", "--set", "output.every=2",
+        "--set", "output.checkpoint_every_steps=3"]
+
+
+def csv_rows(out):
+    with open(os.path.join(out, "observables.csv"), newline="") as f:
+        return list(csv.DictReader(f))
+
+
+def accepted_rows(out):
+    """Whole rows of observables.csv (a kill may cut the last one short)."""
+    with open(os.path.join(out, "observables.csv")) as f:
+        text = f.read()
+    return text.count("\n") - 1
+
+
+def check_readable(out):
+    """What a kill leaves: trajectory.h5 opens, its elements agree, the steps increase."""
+    with h5py.File(os.path.join(out, "trajectory.h5"), "r") as h5:
+        position = h5["particles/all/position"]
+        steps = list(position["step"][:])
+        frames = len(steps)
+        assert frames >= 1 and steps[0] == 0, steps
+        assert all(a < b for a, b in zip(steps, steps[1:])), steps
+        assert position["time"].shape[0] >= frames
+        value = position["value"][:frames]  # a frame cut short may have its value only
+        assert value.shape[1:] == (4, 2) and np.isfinite(value).all()
+        for element in ("dipole", "chain_id"):
+            assert h5[f"particles/all/{element}/value"].shape[0] >= frames
+    return steps
+
+
+def steps_and_positions(out):
+    with h5py.File(os.path.join(out, "trajectory.h5"), "r") as h5:
+        p = h5["particles/all/position"]
+        return list(p["step"][:]), p["value"][:], list(h5["observables/mu_eff/step"][:])
+
+
+def kill_at_random(exe, args, out, rng, log):
+    """Starts `mrfluid run args`, waits for a few accepted steps, waits a random moment
+    more and kills it with SIGKILL. Returns False if the run ended first (nothing to kill:
+    the caller retries with other draws)."""
+    min_rows = rng.randint(1, 5)
+    delay = rng.uniform(0.0, 1.0)
+    with open(log, "ab") as err:
+        p = subprocess.Popen([exe, "run", *args], stdout=subprocess.DEVNULL, stderr=err)
+    try:
+        deadline = time.monotonic() + 300
+        while time.monotonic() < deadline and p.poll() is None:
+            if os.path.exists(os.path.join(out, "observables.csv")) and \
+                    accepted_rows(out) >= min_rows:
+                break
+            time.sleep(0.02)
+        time.sleep(delay)
+        if p.poll() is not None:
+            return False
+        p.send_signal(signal.SIGKILL)
+        p.wait()
+        sys.stderr.write(f"killed after {accepted_rows(out)} rows (+{delay:.2f} s)\n")
+        return True
+    finally:
+        if p.poll() is None:
+            p.kill()
+            p.wait()
+
+
+def check_kill(exe, case):
+    rng = random.Random(20240501)  # seeded: the same kill moments on every run of the test
+    with tempfile.TemporaryDirectory() as tmp:
+        reference, out = os.path.join(tmp, "reference"), os.path.join(tmp, "killed")
+        mrfluid(exe, case, "--out", reference, *FAST, *SETS)
+        ref_steps, ref_positions, ref_mu = steps_and_positions(reference)
+        ref_rows = csv_rows(reference)
+
+        log = os.path.join(tmp, "stderr.txt")
+        for attempt in range(5):  # retry-safe: a draw that comes too late is drawn again
+            shutil.rmtree(out, ignore_errors=True)
+            if kill_at_random(exe, [case, "--out", out, *FAST, *SETS], out, rng, log):
+                break
+        else:
+            raise AssertionError("the run always ended before the kill")
+        assert not os.path.exists(os.path.join(out, "summary.json"))
+        check_readable(out)
+
+        # Resume, kill the continued run too if it gives the chance, resume again.
+        if kill_at_random(exe, ["--resume", out, "--threads", "2"], out, rng, log):
+            check_readable(out)
+            assert not os.path.exists(os.path.join(out, "summary.json"))
+        p = mrfluid(exe, "--resume", out, "--threads", "2")
+        assert "continuing from step" in p.stderr, p.stderr
+
+        steps, positions, mu = steps_and_positions(out)
+        assert all(a < b for a, b in zip(steps, steps[1:])), steps
+        assert steps == ref_steps, (steps, ref_steps)
+        # Exact: the continued run takes the same steps with the same numbers.
+        assert np.array_equal(positions[-1], ref_positions[-1]), (positions[-1] - ref_positions[-1])
+        assert np.array_equal(positions, ref_positions)
+        rows = csv_rows(out)
+        n = len(ref_rows)
+        assert [int(r["step"]) for r in rows] == list(range(1, n + 1)), [r["step"] for r in rows]
+        assert mu == list(range(1, n + 1))
+        for a, b in zip(rows, ref_rows):
+            a.pop("wall_seconds"), b.pop("wall_seconds")
+            assert a == b, (a, b)
+        with open(os.path.join(out, "summary.json")) as f:
+            summary = json.load(f)
+        with open(os.path.join(reference, "summary.json")) as f:
+            ref_summary = json.load(f)
+        for key in ("accepted", "rejected", "steps", "frames", "t"):
+            assert summary[key] == ref_summary[key], (key, summary[key], ref_summary[key])
+        assert summary["work"]["solves"] > ref_summary["work"]["solves"]  # the restarts' solves
+        with open(os.path.join(out, "mrfluid.log")) as f:
+            assert "continuing from step" in f.read()
+        p = mrfluid(exe, "--resume", out)
+        assert "already complete" in p.stdout, p.stdout
+
+
+def listing(out):
+    return {name: os.path.getmtime(os.path.join(out, name)) for name in os.listdir(out)}
+
+
+def check_errors(exe, case):
+    with tempfile.TemporaryDirectory() as tmp:
+        missing = os.path.join(tmp, "missing")
+        p = mrfluid(exe, "--resume", missing, expect=2)
+        assert missing in p.stderr and "no such output directory" in p.stderr, p.stderr
+        assert not os.path.exists(missing)
+
+        empty = os.path.join(tmp, "empty")
+        os.mkdir(empty)
+        p = mrfluid(exe, "--resume", empty, expect=2)
+        assert "checkpoint.h5" in p.stderr and "nothing to resume" in p.stderr, p.stderr
+        assert os.listdir(empty) == []
+
+        p = mrfluid(exe, case, "--resume", empty, expect=2)  # a case too: which one?
+        assert "--resume" in p.stderr, p.stderr
+        p = mrfluid(exe, expect=2)  # neither a case nor --resume
+        assert "case file is required" in p.stderr, p.stderr
+
+        out = os.path.join(tmp, "out")
+        mrfluid(exe, case, "--out", out, *FAST, "--set", "dynamics.t_end=0.05")
+        p = mrfluid(exe, "--resume", out)
+        assert "already complete" in p.stdout, p.stdout
+
+        # A checkpoint that is not one; a config.toml that is not the run's.
+        before = listing(out)
+        os.remove(os.path.join(out, "summary.json"))
+        with open(os.path.join(out, "config.toml"), "a") as f:
+            f.write("# edited\n")
+        p = mrfluid(exe, "--resume", out, expect=2)
+        assert "config.toml" in p.stderr and "not the configuration" in p.stderr, p.stderr
+        with open(os.path.join(out, "checkpoint.h5"), "wb") as f:
+            f.write(b"not HDF5")
+        p = mrfluid(exe, "--resume", out, expect=2)
+        assert "checkpoint.h5" in p.stderr and "not a readable checkpoint" in p.stderr, p.stderr
+        after = listing(out)
+        for name in ("observables.csv", "trajectory.h5", "mrfluid.log", "trajectory.xmf"):
+            assert after[name] == before[name], f"{name} changed by a refused resume"
+
+
+def check_dim3(exe, case):
+    with tempfile.TemporaryDirectory() as tmp:
+        out = os.path.join(tmp, "out")
+        p = mrfluid(exe, case, "--out", out, "--set", "output.dimension=4", expect=2)
+        assert "output.dimension = 4" in p.stderr and "2 or 3" in p.stderr, p.stderr
+        mrfluid(exe, case, "--out", out, *FAST, "--set", "dynamics.t_end=0.05",
+                "--set", "output.dimension=3")
+        flat = os.path.join(tmp, "flat")
+        mrfluid(exe, case, "--out", flat, *FAST, "--set", "dynamics.t_end=0.05")
+        with h5py.File(os.path.join(out, "trajectory.h5"), "r") as h5, \
+                h5py.File(os.path.join(flat, "trajectory.h5"), "r") as h5_2d:
+            box = h5["particles/all/box"]
+            assert box.attrs["dimension"] == 3
+            assert [text(b) for b in box.attrs["boundary"]] == ["none"] * 3
+            assert list(box["edges"][:]) == [12.0, 12.0, 0.0]
+            for element in ("position", "dipole"):
+                v = h5[f"particles/all/{element}/value"][:]
+                v2 = h5_2d[f"particles/all/{element}/value"][:]
+                assert v.shape == v2.shape[:2] + (3,), (v.shape, v2.shape)
+                assert (v[:, :, 2] == 0).all() and np.array_equal(v[:, :, :2], v2)
+        geometry = ET.parse(os.path.join(out, "trajectory.xmf")).find(".//Geometry")
+        assert geometry.get("GeometryType") == "XYZ"
+
+
+def check_xdmf(exe, case, pvpython=None):
+    with tempfile.TemporaryDirectory() as tmp:
+        out = os.path.join(tmp, "out")
+        mrfluid(exe, case, "--out", out, *FAST, "--set", "dynamics.t_end=0.05")
+        xmf = os.path.join(out, "trajectory.xmf")
+        with h5py.File(os.path.join(out, "trajectory.h5"), "r") as h5:
+            steps = h5["particles/all/position/step"][:]
+            times = h5["particles/all/position/time"][:]
+            last = h5["particles/all/position/value"][-1]
+            dipoles = h5["particles/all/dipole/value"][-1]
+            chains = h5["particles/all/chain_id/value"][-1]
+        grids = ET.parse(xmf).getroot().findall("./Domain/Grid/Grid")
+        assert len(grids) == len(steps) > 1, (len(grids), len(steps))
+        assert [float(g.find("Time").get("Value")) for g in grids] == list(times)
+        for f, g in enumerate(grids):
+            assert g.find("Topology").get("TopologyType") == "Polyvertex"
+            assert g.find("Topology").get("NumberOfElements") == "4"
+            assert g.find("Geometry").get("GeometryType") == "XY"
+            slab = g.find("Geometry/DataItem")
+            start, source = slab.findall("DataItem")
+            assert start.text.split()[:3] == [str(f), "0", "0"]
+            assert source.text == "trajectory.h5:/particles/all/position/value"
+            assert source.get("Dimensions") == f"{len(steps)} 4 2"
+            names = [a.get("Name") for a in g.findall("Attribute")]
+            assert names == ["dipole", "chain_id"], names
+        if not pvpython:
+            return
+        # ParaView's XDMF reader (the classic one, "XDMF Reader" in the GUI) at the last time.
+        script = os.path.join(tmp, "read.py")
+        with open(script, "w") as f:
+            f.write("import json, sys\n"
+                    "from paraview.simple import XDMFReader\n"
+                    "from paraview import servermanager\n"
+                    "from vtk.numpy_interface import dataset_adapter as dsa\n"
+                    "r = XDMFReader(FileNames=[sys.argv[1]])\n"
+                    "times = list(r.TimestepValues)\n"
+                    "r.UpdatePipeline(times[-1])\n"
+                    "data = servermanager.Fetch(r)\n"
+                    "block = data.GetBlock(0) if data.IsA('vtkMultiBlockDataSet') else data\n"
+                    "d = dsa.WrapDataObject(block)\n"
+                    "print(json.dumps({'times': times, 'points': block.GetNumberOfPoints(),\n"
+                    "  'xyz': d.Points.tolist(), 'dipole': d.PointData['dipole'].tolist(),\n"
+                    "  'chain_id': d.PointData['chain_id'].tolist()}))\n")
+        env = dict(os.environ, QT_QPA_PLATFORM="offscreen")
+        env.pop("DISPLAY", None)
+        p = subprocess.run([pvpython, "--force-offscreen-rendering", script, xmf],
+                           capture_output=True, text=True, timeout=300, env=env)
+        sys.stderr.write(p.stderr)
+        assert p.returncode == 0, f"pvpython failed: {p.returncode}"
+        result = json.loads(p.stdout.strip().splitlines()[-1])
+        assert result["points"] == 4, result["points"]  # the particles of the last frame
+        assert np.allclose(result["times"], times, rtol=0, atol=0)
+        xyz = np.array(result["xyz"])
+        assert np.array_equal(xyz[:, :2], last) and (xyz[:, 2] == 0).all()
+        assert np.array_equal(np.array(result["dipole"])[:, :2], dipoles)
+        assert list(result["chain_id"]) == list(chains)
+
+
+if __name__ == "__main__":
+    mode, exe, case = sys.argv[1:4]
+    extra = sys.argv[4:]
+    {"kill": check_kill, "errors": check_errors, "dim3": check_dim3,
+     "xdmf": check_xdmf}[mode](exe, case, *extra)
+    print(f"{mode}: ok")
