@@ -22,4 +22,10 @@ Command add_solve_command(CLI::App& app);
 /// mrfluid run --check CASE.toml
 Command add_run_command(CLI::App& app);
 
+/// mrfluid analyze DIR... [--t-min T] [--json] [--out FILE]
+Command add_analyze_command(CLI::App& app);
+
+/// mrfluid plot DIR... [--out FIGDIR] [--format png,svg] [--times T,...] [--t-min T]
+Command add_plot_command(CLI::App& app);
+
 }  // namespace mrf::app

@@ -28,6 +28,8 @@ int main(int argc, char** argv) {
   const std::vector<mrf::app::Command> commands = {
       mrf::app::add_solve_command(app),
       mrf::app::add_run_command(app),
+      mrf::app::add_analyze_command(app),
+      mrf::app::add_plot_command(app),
   };
 
   try {

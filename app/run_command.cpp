@@ -84,6 +84,7 @@ int simulate(const RunArgs& args, const io::Case& c, dynamics::Simulation& sim, 
   RunRecord record;
   record.threads = args.case_options.threads;
   record.started = utc_now();
+  record.observables_csv = dir / "observables.csv";  // read back for summary.json's fits
   log.log().info("mrfluid {} run: {}", MRFLUID_VERSION, describe(c));
   log.log().info("output in {}", dir.string());
 

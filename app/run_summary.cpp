@@ -5,6 +5,7 @@
 #include <mrfluid/io/units.hpp>
 
 #include "observables_csv.hpp"
+#include "run_analysis.hpp"
 #include "solve_report.hpp"
 
 namespace mrf::app {
@@ -24,6 +25,18 @@ nlohmann::json work_json(const dynamics::Simulation::Work& w) {
   nlohmann::json seconds = solve_times_json(w.solve);
   seconds["repulsion_and_projection"] = w.repulsion_and_projection;
   return {{"solves", w.solves}, {"gmres_iterations", w.gmres_iterations}, {"seconds", seconds}};
+}
+
+// The fits never fail the run: whatever goes wrong is recorded in their place.
+nlohmann::json fits_json(const io::Case& c, const std::filesystem::path& csv) {
+  if (csv.empty()) return nullptr;
+  const auto names = io::unit_names(c);
+  try {
+    return relaxation_fits(read_observables(csv), 0, std::string(names.time),
+                           std::string(names.kinetic_energy));
+  } catch (const std::exception& e) {
+    return {{"error", e.what()}};
+  }
 }
 
 }  // namespace
@@ -66,6 +79,7 @@ nlohmann::json run_summary(const io::Case& c, const dynamics::Observables& last,
       {"threads", record.threads},
       {"wall_seconds", record.wall_seconds},
       {"work", work_json(work)},
+      {"fits", fits_json(c, record.observables_csv)},
       {"started", record.started},
       {"finished", record.finished},
       {"final",

@@ -61,3 +61,21 @@ else()
   message(WARNING "pvpython not found (python3-paraview): app_run_xdmf checks the XML only")
   add_test(NAME app_run_xdmf COMMAND ${check_resume} xdmf ${mrfluid} ${data}/tiny_run.toml)
 endif()
+
+# mrfluid analyze and plot (check_analyze.py): a real run of the tiny case, and the seed's
+# five cases as configs of runs with synthetic observables of known fits. plot finds its
+# own Python with h5py and matplotlib; the script itself needs only the standard library.
+set(check_analyze ${h5py_python} ${CMAKE_CURRENT_SOURCE_DIR}/check_analyze.py)
+add_test(NAME app_analyze_run COMMAND ${check_analyze} run ${mrfluid} ${data}/tiny_run.toml)
+add_test(NAME app_analyze_seed COMMAND ${check_analyze} seed ${mrfluid}
+                                       ${PROJECT_SOURCE_DIR}/examples)
+# The seed's cases (examples/seed-*.toml) are valid run configs with the seed's counts.
+foreach(case 05:170 10:341 15:511 20:682 30:1024)
+  string(REPLACE ":" ";" case ${case})
+  list(GET case 0 pct)
+  list(GET case 1 count)
+  add_test(NAME app_seed_${pct}_check
+           COMMAND ${mrfluid} run --check ${PROJECT_SOURCE_DIR}/examples/seed-${pct}.toml)
+  set_tests_properties(app_seed_${pct}_check PROPERTIES PASS_REGULAR_EXPRESSION
+                       "^ok: .*seed-${pct}.toml: ${count} particles, .* t_end = 0.09 s")
+endforeach()
