@@ -141,6 +141,11 @@ Solver::Solver(const Problem& problem, SolverOptions options) : impl_(std::make_
     t0 = clock::now();
     m.fmm = std::make_unique<FmmEvaluator>(m.scheduler, fmm::PointsView{m.x, m.y},
                                            fmm::PointsView{}, FmmOptions{.eps = m.eps_fmm});
+    // The matvec reads the potential on the walls and the gradient on the particles;
+    // the observables read the potential on the walls too (SPEC §2.2, §3.2).
+    std::vector<std::uint8_t> on_wall(n, 0);
+    std::fill(on_wall.begin() + std::ptrdiff_t(m.mesh.particle_nodes), on_wall.end(), 1);
+    m.fmm->potential_only_at(on_wall);
     m.setup.fmm_setup = seconds_since(t0);
     t0 = clock::now();
     m.near_matrix = assemble_near_matrix(m.mesh, m.near);
@@ -197,6 +202,19 @@ SolveResult Solver::solve(std::span<const double> warm_start) {
   return r;
 }
 
+SolveResult Solver::solve(const DensityField& warm_start) {
+  if (warm_start.empty()) return solve();
+  const auto& m = *impl_;
+  return solve(resample(warm_start, m.mesh, m.problem));
+}
+
+DensityField Solver::density_field() const {
+  const auto& m = *impl_;
+  if (m.density.size() != m.mesh.size())
+    throw std::logic_error("Solver::density_field before solve()");
+  return bem::density_field(m.mesh, m.problem, m.density);
+}
+
 void Solver::Impl::observables(SolveResult& r) {
   const std::size_t M = problem.particles.size(), np = mesh.particle_nodes, n = mesh.size();
   // GMRES ends on the residual of the final densities, so the workspace normally holds
@@ -204,9 +222,10 @@ void Solver::Impl::observables(SolveResult& r) {
   if (field_of_density != density.data()) far_field(density);
   std::vector<double> pot_full(pot);
   std::vector<complex> grad_full(grad);
+  const bool flux = options.cross_checks && has_walls();
   // The particles' single layers alone, for the flux; the double layer's potential is the
   // difference.
-  if (has_walls() && np) far_field(density, true, false);
+  if (flux && np) far_field(density, true, false);
   const std::vector<double>& pot_S = has_walls() && np ? pot : pot_full;
   const std::vector<complex>& grad_S = has_walls() && np ? grad : grad_full;
 
@@ -263,8 +282,9 @@ void Solver::Impl::observables(SolveResult& r) {
     // Both discretizations put equispaced nodes on the circle (arc midpoints for the
     // panels), so the own principal-value field is the spectral one of the nodal values.
     const Element& first = mesh.elements[mesh.element_of_node[b]];
-    circle_self_gradient(first.kind == Element::Kind::circle ? first.theta0 : std::arg(own_nu[0]),
-                         own_eta, own);
+    if (options.cross_checks)
+      circle_self_gradient(first.kind == Element::Kind::circle ? first.theta0 : std::arg(own_nu[0]),
+                           own_eta, own);
     for (std::size_t t = b; t < e; ++t) {
       complex g = grad_full[t] + g0;
       // Remove the FMM's point sum of the particle's own nodes ...
@@ -284,25 +304,27 @@ void Solver::Impl::observables(SolveResult& r) {
   // corners; Green's identity for D xi, harmonic in Omega0, moves it onto a potential:
   //   \oint y d(D xi)/dn ds = \oint (D xi)^- n_y ds,  (D xi)^- = xi/2 + K xi,
   // while the particles' single layers keep their (smooth) normal derivative.
-  std::vector<double> wall_flux(n, 0.0);
-  tbb::parallel_for(np, n, [&](std::size_t t) {
-    complex gS = np ? grad_S[t] : complex(0, 0), unused = 0;
-    double KD = pot_full[t] - (np ? pot_S[t] : 0.0);
-    std::vector<double> pw(16);
-    std::vector<complex> gw(16);
-    for (auto ei : near_obs.of(t)) {
-      const Element& el = mesh.elements[ei];
-      if (el.layer == Layer::single)
-        correction(el, t, nullptr, gS, pw, gw);
-      else
-        correction(el, t, &KD, unused, pw, gw);
-    }
-    const double yt = mesh.z[t].imag(), ny = mesh.nu[t].imag();
-    wall_flux[t] = yt * (std::conj(mesh.nu[t]) * gS).real() + ny * (0.5 * density[t] + KD);
-  });
+  std::vector<double> wall_flux(flux ? n : 0, 0.0);
+  if (flux)
+    tbb::parallel_for(np, n, [&](std::size_t t) {
+      complex gS = np ? grad_S[t] : complex(0, 0), unused = 0;
+      double KD = pot_full[t] - (np ? pot_S[t] : 0.0);
+      std::vector<double> pw(16);
+      std::vector<complex> gw(16);
+      for (auto ei : near_obs.of(t)) {
+        const Element& el = mesh.elements[ei];
+        if (el.layer == Layer::single)
+          correction(el, t, nullptr, gS, pw, gw);
+        else
+          correction(el, t, &KD, unused, pw, gw);
+      }
+      const double yt = mesh.z[t].imag(), ny = mesh.nu[t].imag();
+      wall_flux[t] = yt * (std::conj(mesh.nu[t]) * gS).real() + ny * (0.5 * density[t] + KD);
+    });
   field_of_density = nullptr;
 
-  r.forces.assign(M, {0, 0}), r.forces_stress.assign(M, {0, 0}), r.dipoles.assign(M, {0, 0});
+  r.forces.assign(M, {0, 0}), r.dipoles.assign(M, {0, 0});
+  if (options.cross_checks) r.forces_stress.assign(M, {0, 0});
   double my_sum = 0;
   for (std::size_t k = 0; k < M; ++k) {
     const complex X(problem.particles[k].x, problem.particles[k].y);
@@ -316,17 +338,19 @@ void Solver::Impl::observables(SolveResult& r) {
       m += w * eta * (mesh.z[t] - X);
     }
     r.forces[k] = {F.real(), F.imag()};
-    r.forces_stress[k] = {Fs.real(), Fs.imag()};
+    if (options.cross_checks) r.forces_stress[k] = {Fs.real(), Fs.imag()};
     r.dipoles[k] = {m.real(), m.imag()};
     my_sum += m.imag();
   }
   if (problem.domain == Domain::box) {
     const double scale = 1 / (problem.H0 * problem.area());
     r.mu_eff = 1 - my_sum * scale;  // SPEC §3.2, the dipole identity
-    double flux = 0;
-    for (std::size_t t = np; t < n; ++t) flux += mesh.ds[t] * wall_flux[t];
-    // \oint y df/dn ds = -H0 |Omega0| gives the 1; `flux` is the particles' share.
-    r.mu_eff_flux = 1 - flux * scale;
+    if (flux) {
+      double particles_flux = 0;
+      for (std::size_t t = np; t < n; ++t) particles_flux += mesh.ds[t] * wall_flux[t];
+      // \oint y df/dn ds = -H0 |Omega0| gives the 1; the sum is the particles' share.
+      r.mu_eff_flux = 1 - particles_flux * scale;
+    }
   }
 }
 

@@ -11,6 +11,7 @@
 //   // result.forces[k], result.dipoles[k], solver.field(points) ...
 #include <array>
 #include <memory>
+#include <mrfluid/bem/density_field.hpp>
 #include <mrfluid/bem/problem.hpp>
 #include <mrfluid/engine/scheduler.hpp>
 #include <optional>
@@ -49,6 +50,12 @@ struct SolverOptions {
   int cluster_size = 8;
   int max_iterations = 1000;
   int restart = 200;
+  /// Also compute the second, independent formulas of SPEC §3.1-3.2: forces_stress and
+  /// mu_eff_flux. They cross-check a solve but cost an FMM evaluation and the wall
+  /// quadrature (a fifth of a dynamics solve); a time stepper that needs only the forces
+  /// at its inner stages turns them off there (then forces_stress is empty and
+  /// mu_eff_flux unset).
+  bool cross_checks = true;
   /// Worker threads; 0: all cores. Ignored when `scheduler` is given.
   int threads = 0;
   std::shared_ptr<engine::Scheduler> scheduler = nullptr;
@@ -101,6 +108,11 @@ class Solver {
   /// Solves; `warm_start`, if given, holds densities of a previous solve (one per unknown,
   /// in the order of densities()) to start GMRES from.
   SolveResult solve(std::span<const double> warm_start = {});
+  /// Solves from a previous solution on other nodes (resample(), density_field.hpp): how
+  /// a time stepper warm-starts every solve although its resolution follows the gaps.
+  SolveResult solve(const DensityField& warm_start);
+  /// The densities after solve(), as a field that outlives this discretization.
+  DensityField density_field() const;
 
   /// phi and H = -grad phi at arbitrary points (inside particles too), after solve().
   struct Field {
