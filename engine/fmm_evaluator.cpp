@@ -45,6 +45,11 @@ struct FmmEvaluator::Plan {
   engine::detail::Buffer<double> pot, gx, gy;        // targets
   std::span<double> out_pot;
   std::span<complex> out_grad;
+  // Targets whose potential is wanted (tree order) and leaves holding one; empty: all.
+  std::vector<std::uint8_t> target_wants_potential, leaf_wants_potential;
+  // Per leaf and evaluation: bit 0 some charge is non-zero, bit 1 some dipole is.
+  std::vector<std::uint8_t> leaf_strengths;
+  static constexpr std::uint8_t with_charge = 1, with_dipole = 2;
 
   std::span<complex> mp(std::int32_t c) {
     return {multipole.data() + static_cast<std::size_t>(c) * prm.order,
@@ -103,27 +108,31 @@ struct FmmEvaluator::Plan {
     const fmm::Cell& par = tree.cells[cell.parent];
     fmm::l2l(*tables, lc(cell.parent), centre(par), par.half, centre(cell), cell.half, lc(c));
   }
-  // The near sources of a leaf are gathered into one contiguous block first: leaves
-  // hold tens of points and the near field hundreds, so the vectorised loop runs long.
+  // The near sources of a leaf are gathered into contiguous blocks first: leaves hold
+  // tens of points and the near field hundreds, so the vectorised loop runs long. One
+  // block per kind of source leaf (charges, dipoles, both: particles, walls, leaves that
+  // hold both), so that no kernel multiplies zeros.
   struct NearBlock {
     std::vector<double> x, y, q, dx, dy;
+    void clear() {
+      for (auto* v : {&x, &y, &q, &dx, &dy}) v->clear();
+    }
   };
   void p2p(std::int32_t c) {
-    thread_local NearBlock blk;
-    blk.x.clear();
-    blk.y.clear();
-    blk.q.clear();
-    blk.dx.clear();
-    blk.dy.clear();
+    thread_local NearBlock blocks[4];
+    for (auto& b : blocks) b.clear();
     auto append = [](std::vector<double>& to, const std::vector<double>& from, const fmm::Cell& s) {
       to.insert(to.end(), from.begin() + s.src_begin, from.begin() + s.src_end);
     };
     for (const std::int32_t* s = lists.p2p.begin(c); s != lists.p2p.end(c); ++s) {
+      const std::uint8_t kind = leaf_strengths[*s];
+      if (kind == 0) continue;
+      NearBlock& blk = blocks[kind];
       const fmm::Cell& src = tree.cells[*s];
       append(blk.x, tree.src_x, src);
       append(blk.y, tree.src_y, src);
-      if (has_charge) append(blk.q, charge, src);
-      if (has_dipole) {
+      if (kind & with_charge) append(blk.q, charge, src);
+      if (kind & with_dipole) {
         append(blk.dx, dipole_x, src);
         append(blk.dy, dipole_y, src);
       }
@@ -134,9 +143,13 @@ struct FmmEvaluator::Plan {
     std::fill_n(pot.begin() + b, n, 0.0);
     std::fill_n(gx.begin() + b, n, 0.0);
     std::fill_n(gy.begin() + b, n, 0.0);
-    fmm::p2p({blk.x, blk.y, blk.q, blk.dx, blk.dy}, std::span(tree.target_x()).subspan(b, n),
-             std::span(tree.target_y()).subspan(b, n), std::span<double>(pot).subspan(b, n),
-             std::span<double>(gx).subspan(b, n), std::span<double>(gy).subspan(b, n));
+    const bool potential = leaf_wants_potential.empty() || leaf_wants_potential[c];
+    for (const NearBlock& blk : blocks)
+      if (!blk.x.empty())
+        fmm::p2p({blk.x, blk.y, blk.q, blk.dx, blk.dy}, std::span(tree.target_x()).subspan(b, n),
+                 std::span(tree.target_y()).subspan(b, n),
+                 potential ? std::span<double>(pot).subspan(b, n) : std::span<double>{},
+                 std::span<double>(gx).subspan(b, n), std::span<double>(gy).subspan(b, n));
   }
   void l2p(std::int32_t c) {
     const fmm::Cell& cell = tree.cells[c];
@@ -147,8 +160,10 @@ struct FmmEvaluator::Plan {
              std::span(tree.target_y()).subspan(b, n), std::span<double>(pot).subspan(b, n),
              std::span<double>(gx).subspan(b, n), std::span<double>(gy).subspan(b, n));
     // Results go straight to the caller's order.
+    const bool all = target_wants_potential.empty();
     for (std::size_t i = b; i < b + n; ++i) {
-      if (!out_pot.empty()) out_pot[index[i]] = pot[i];
+      if (!out_pot.empty())
+        out_pot[index[i]] = all || target_wants_potential[i] ? pot[i] : fmm::nan_potential;
       if (!out_grad.empty()) out_grad[index[i]] = complex(gx[i], gy[i]);
     }
   }
@@ -256,8 +271,39 @@ void FmmEvaluator::evaluate(fmm::StrengthsView s, std::span<double> potential,
     if (bad.load() < ns)
       throw std::invalid_argument("fmm: source " + std::to_string(bad.load()) +
                                   " has a non-finite strength");
+    // Which leaves carry charges, dipoles or both, for the near field.
+    P.leaf_strengths.assign(P.tree.cells.size(), 0);
+    tbb::parallel_for(std::size_t{0}, P.tree.cells.size(), [&](std::size_t c) {
+      const fmm::Cell& cell = P.tree.cells[c];
+      if (!cell.is_leaf()) return;
+      std::uint8_t kind = 0;
+      for (auto i = static_cast<std::size_t>(cell.src_begin); i < std::size_t(cell.src_end); ++i) {
+        if (P.has_charge && P.charge[i] != 0) kind |= Plan::with_charge;
+        if (P.has_dipole && (P.dipole_x[i] != 0 || P.dipole_y[i] != 0)) kind |= Plan::with_dipole;
+      }
+      P.leaf_strengths[c] = kind;
+    });
   });
   P.graph->run();
+}
+
+void FmmEvaluator::potential_only_at(std::span<const std::uint8_t> wanted) {
+  Plan& P = *plan_;
+  const std::size_t nt = P.tree.n_tgt();
+  if (wanted.size() != nt)
+    throw std::invalid_argument("fmm: potential_only_at has " + std::to_string(wanted.size()) +
+                                " flags, expected " + std::to_string(nt));
+  const auto& index = P.tree.self ? P.tree.src_index : P.tree.tgt_index;
+  P.target_wants_potential.assign(nt, 0);
+  for (std::size_t i = 0; i < nt; ++i)
+    P.target_wants_potential[i] = wanted[static_cast<std::size_t>(index[i])] != 0;
+  P.leaf_wants_potential.assign(P.tree.cells.size(), 0);
+  for (std::size_t c = 0; c < P.tree.cells.size(); ++c) {
+    const fmm::Cell& cell = P.tree.cells[c];
+    if (!cell.is_leaf()) continue;
+    for (auto i = static_cast<std::size_t>(cell.tgt_begin); i < std::size_t(cell.tgt_end); ++i)
+      P.leaf_wants_potential[c] |= P.target_wants_potential[i];
+  }
 }
 
 int FmmEvaluator::add_after(std::string name, std::function<void()> fn) {

@@ -16,6 +16,7 @@
 //   std::vector<std::complex<double>> g(x.size());
 //   fmm.evaluate({.charge = q}, u, g);
 #include <complex>
+#include <cstdint>
 #include <functional>
 #include <memory>
 #include <mrfluid/engine/scheduler.hpp>
@@ -63,6 +64,13 @@ class FmmEvaluator {
   /// non-finite strengths (naming the first).
   void evaluate(fmm::StrengthsView strengths, std::span<double> potential,
                 std::span<fmm::complex> gradient);
+
+  /// From now on the potential is needed only at the targets with wanted[i] != 0 (caller
+  /// order, one flag per target): the near field skips the logarithms elsewhere, and the
+  /// potential output holds fmm::nan_potential (a quiet NaN) at the other targets. A
+  /// boundary-integral matvec wants the potential on Dirichlet walls and only the
+  /// gradient on the particles.
+  void potential_only_at(std::span<const std::uint8_t> wanted);
 
   /// Adds work to every evaluation's task graph: a task
   /// that runs once all results are written (force integration, output), or one that

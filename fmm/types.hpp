@@ -3,11 +3,16 @@
 // coefficients (SPEC §2.3: z = x + iy), and non-owning views of point sets.
 #include <complex>
 #include <cstddef>
+#include <limits>
 #include <span>
 
 namespace mrf::fmm {
 
 using complex = std::complex<double>;
+
+/// What an evaluation writes for a potential nobody asked for
+/// (FmmEvaluator::potential_only_at): a quiet NaN, so that a reader notices.
+inline constexpr double nan_potential = std::numeric_limits<double>::quiet_NaN();
 
 /// A set of points given as two coordinate arrays of equal length (structure of arrays).
 struct PointsView {

@@ -132,3 +132,49 @@ TEST_CASE("fmm: 1 and 2 threads agree bitwise") {
     CHECK(g1 == g2);
   }
 }
+
+TEST_CASE("fmm: potential at some targets only; mixed source leaves") {
+  // The boundary-integral pattern: charges on one set of points, dipoles on another
+  // (walls), the potential wanted on the second set only. Gradients everywhere and the
+  // wanted potentials stay below eps; the others read NaN.
+  const auto p = testing::make_points("clusters", 4000, 11);
+  const std::size_t n = p.size();
+  std::mt19937_64 rng(12);
+  std::uniform_real_distribution<double> U(-1, 1);
+  std::vector<double> q(n, 0.0);
+  std::vector<complex> d(n, 0.0);
+  std::vector<std::uint8_t> wanted(n, 0);
+  for (std::size_t i = 0; i < n; ++i) {
+    if (p.x[i] < 0.3) {  // a band of dipole sources whose potential is read
+      d[i] = {U(rng), U(rng)};
+      wanted[i] = 1;
+    } else {
+      q[i] = U(rng);
+    }
+  }
+  for (double eps : {1e-4, 1e-9}) {
+    FmmEvaluator f({p.x, p.y}, {.eps = eps, .threads = 2});
+    f.potential_only_at(wanted);
+    std::vector<double> u(n), ur(n);
+    std::vector<complex> g(n), gr(n);
+    f.evaluate({q, d}, u, g);
+    fmm::direct_sum({p.x, p.y}, {q, d}, {p.x, p.y}, ur, gr);
+    double eu = 0, mu = 0;
+    std::size_t nan_elsewhere = 0, others = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+      mu = std::max(mu, std::abs(ur[i]));
+      if (wanted[i])
+        eu = std::max(eu, std::abs(u[i] - ur[i]));
+      else
+        ++others, nan_elsewhere += std::isnan(u[i]);
+    }
+    CAPTURE(eps);
+    REQUIRE(others > 0);
+    CHECK(eu / mu < eps);
+    CHECK(nan_elsewhere == others);
+    CHECK(compare(ur, g, ur, gr).gradient < eps);
+  }
+  FmmEvaluator f({p.x, p.y}, {.eps = 1e-6});
+  CHECK_THROWS_WITH_AS(f.potential_only_at(std::vector<std::uint8_t>(3, 1)),
+                       doctest::Contains("potential_only_at has 3 flags"), std::invalid_argument);
+}
