@@ -2,6 +2,7 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <mrfluid/bem/discretization.hpp>
 #include <mrfluid/dynamics/forces.hpp>
 #include <mrfluid/dynamics/simulation.hpp>
 #include <stdexcept>
@@ -18,7 +19,8 @@ struct Evaluation {
   std::vector<Vec2> v;      // projected on the contacts it was evaluated with
   std::vector<Vec2> v_raw;  // F_mag + F_rep before the projection
   bem::SolveResult solve;
-  std::vector<double> densities;
+  std::vector<double> densities;  // on this configuration's nodes (checkpoints)
+  bem::DensityField field;        // the same, to warm-start solves on other nodes
   double U_rep = 0;
 };
 
@@ -62,16 +64,20 @@ struct Simulation::Impl {
   // resolved by the position projection at its end.
   Contacts contacts;
 
-  Evaluation evaluate(const bem::Problem& p) const {
+  // The right-hand side at `p`, GMRES started from the solution `from` (of a nearby
+  // configuration). Inner stages (`accepted_candidate` false) skip the cross-check
+  // formulas: only the end of a step reports mu_eff_flux and the stress forces.
+  Evaluation evaluate(const bem::Problem& p, const Evaluation& from,
+                      bool accepted_candidate) const {
     Evaluation e;
     if (!(min_gap(p) > 0)) return e;
     try {
-      bem::Solver s(p, solver);
-      const auto warm = current.densities.size() == s.nodes().size()
-                            ? std::span<const double>(current.densities)
-                            : std::span<const double>{};
-      e.solve = s.solve(warm);
+      bem::SolverOptions o = solver;
+      o.cross_checks = accepted_candidate && solver.cross_checks;
+      bem::Solver s(p, o);
+      e.solve = s.solve(from.field);
       e.densities.assign(s.densities().begin(), s.densities().end());
+      e.field = s.density_field();
       const auto& st = e.solve.times;
       work.solve.discretize += st.discretize, work.solve.fmm_setup += st.fmm_setup;
       work.solve.near_field += st.near_field, work.solve.preconditioner += st.preconditioner;
@@ -143,7 +149,7 @@ Simulation::Simulation(const bem::Problem& initial, bem::SolverOptions solver,
   // file may put them anywhere above contact).
   project_positions(m.problem, options.gap_min);
   m.contacts = find_contacts(m.problem, options.gap_min, m.contact(), 0, {});
-  m.current = m.evaluate(m.problem);
+  m.current = m.evaluate(m.problem, {}, true);
   if (!m.current.ok) throw std::invalid_argument("initial configuration is not admissible");
   double vmax = 0;
   for (const auto& v : m.current.v) vmax = std::max(vmax, std::hypot(v[0], v[1]));
@@ -170,21 +176,22 @@ const Observables& Simulation::step() {
     m.contacts = find_contacts(m.problem, o.gap_min, m.contact(), h, m.current.v_raw);
     std::vector<Vec2> k1 = m.current.v_raw;
     project_velocities(m.problem, m.contacts, k1);
-    auto reject = [&](double factor) {
-      ++m.rejected;
+    auto reject = [&](double factor, long& cause) {
+      ++m.rejected, ++cause;
       m.dt = h * factor;
       if (m.dt < floor)
         throw std::runtime_error("time step fell below " + std::to_string(floor) +
                                  " at t = " + std::to_string(m.t));
     };
-    const Evaluation s2 = m.evaluate(moved(m.problem, h, {{0.5, &k1}}));
+    // Each stage starts GMRES from the one before it, the nearest configuration solved.
+    const Evaluation s2 = m.evaluate(moved(m.problem, h, {{0.5, &k1}}), m.current, false);
     if (!s2.ok) {
-      reject(0.25);
+      reject(0.25, m.work.rejected_inadmissible);
       continue;
     }
-    const Evaluation s3 = m.evaluate(moved(m.problem, h, {{0.75, &s2.v}}));
+    const Evaluation s3 = m.evaluate(moved(m.problem, h, {{0.75, &s2.v}}), s2, false);
     if (!s3.ok) {
-      reject(0.25);
+      reject(0.25, m.work.rejected_inadmissible);
       continue;
     }
     bem::Problem next = moved(m.problem, h, {{b1, &k1}, {b2, &s2.v}, {b3, &s3.v}});
@@ -194,13 +201,13 @@ const Observables& Simulation::step() {
     if (min_gap(next) < o.gap_min) {
       const double push = project_positions(next, o.gap_min);
       if (push > std::max(o.tolerance, 0.5 * o.gap_min)) {
-        reject(0.5);
+        reject(0.5, m.work.rejected_overshoot);
         continue;
       }
     }
-    Evaluation s4 = m.evaluate(next);
+    Evaluation s4 = m.evaluate(next, s3, true);
     if (!s4.ok) {
-      reject(0.25);
+      reject(0.25, m.work.rejected_inadmissible);
       continue;
     }
     double err = 0;
@@ -211,7 +218,7 @@ const Observables& Simulation::step() {
     }
     const double factor = err > 0 ? 0.9 * std::cbrt(o.tolerance / err) : 5.0;
     if (err > o.tolerance) {
-      reject(std::clamp(factor, 0.2, 0.9));
+      reject(std::clamp(factor, 0.2, 0.9), m.work.rejected_error);
       continue;
     }
     const bem::Problem before = m.problem;
@@ -269,9 +276,12 @@ void Simulation::restore(const State& s) {
   for (std::size_t k = 0; k < s.positions.size(); ++k)
     m.problem.particles[k].x = s.positions[k][0], m.problem.particles[k].y = s.positions[k][1];
   m.t = s.t, m.dt = s.dt, m.step = s.step, m.rejected = s.rejected;
-  m.current.densities = s.densities;
   m.contacts = find_contacts(m.problem, m.opt.gap_min, m.contact(), 0, {});
-  m.current = m.evaluate(m.problem);
+  // The saved densities are on the nodes this configuration discretizes to: the solve
+  // starts from them exactly.
+  Evaluation saved;
+  saved.field = bem::density_field(bem::discretize(m.problem, m.solver), m.problem, s.densities);
+  m.current = m.evaluate(m.problem, saved, true);
   if (!m.current.ok)
     throw std::invalid_argument("restore: the saved configuration is not admissible");
   // The saved first stage makes the continued run take exactly the steps the

@@ -16,6 +16,7 @@ int main(int argc, char** argv) {
   long max_steps = 1000000;
   double t_end = 0.5, accuracy = 1e-3, tolerance = 1e-2;
   unsigned long seed = 1;
+  bool trace = false;
   app.add_option("--count", count, "particles (seed: 170, 341, 511, 682, 1024)");
   app.add_option("--t-end", t_end, "simulated time, tau (0.09 s is 142 tau at Re = 1e-3)");
   app.add_option("--max-steps", max_steps, "stop after this many accepted steps");
@@ -23,6 +24,7 @@ int main(int argc, char** argv) {
   app.add_option("--accuracy", accuracy, "force accuracy of each solve");
   app.add_option("--tolerance", tolerance, "local error per step, R");
   app.add_option("--seed", seed, "placement seed");
+  app.add_flag("--trace", trace, "one line per accepted step on stderr (t, dt, rejected, GMRES)");
   CLI11_PARSE(app, argc, argv);
 
   mrf::bem::Problem p{.domain = mrf::bem::Domain::box, .Lx = 158, .Ly = 66.67, .H0 = 1};
@@ -30,7 +32,14 @@ int main(int argc, char** argv) {
   const auto t0 = std::chrono::steady_clock::now();
   mrf::dynamics::Simulation sim(p, {.accuracy = accuracy, .threads = threads},
                                 {.t_end = t_end, .tolerance = tolerance, .max_steps = max_steps});
-  sim.run();
+  sim.run([&](const mrf::dynamics::Simulation& s, const mrf::dynamics::Observables& o) {
+    if (!trace) return;
+    std::cerr << "step " << o.step << " t " << o.t << " dt " << o.dt << " rejected " << o.rejected
+              << " (err " << s.work().rejected_error << " stage " << s.work().rejected_inadmissible
+              << " overshoot " << s.work().rejected_overshoot << ") gmres " << o.gmres_iterations
+              << " solves " << s.work().solves << " wall " << o.wall_seconds << " mu_eff "
+              << o.mu_eff << " largest " << o.largest_cluster << '\n';
+  });
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   const auto& o = sim.observables();
   const auto& w = sim.work();
@@ -42,6 +51,10 @@ int main(int argc, char** argv) {
                    {"wall_seconds", wall},
                    {"accepted", o.step},
                    {"rejected", o.rejected},
+                   {"rejected_by_cause",
+                    {{"error", w.rejected_error},
+                     {"inadmissible_stage", w.rejected_inadmissible},
+                     {"overshoot", w.rejected_overshoot}}},
                    {"solves", w.solves},
                    {"gmres_iterations", w.gmres_iterations},
                    {"seconds_per_step", wall / std::max(1L, o.step)},
