@@ -9,3 +9,7 @@ target_include_directories(mrfluid_bem PUBLIC $<BUILD_INTERFACE:${MRFLUID_INCLUD
                                               $<INSTALL_INTERFACE:include>)
 target_link_libraries(mrfluid_bem PUBLIC mrfluid::engine PRIVATE TBB::tbb Eigen3::Eigen
                       $<BUILD_INTERFACE:mrfluid_settings>)
+# Complex division by the textbook formula rather than libgcc's __divdc3 (C99 Annex G
+# overflow and NaN handling, 5% of a dynamics profile): the kernels divide distances
+# between points of a box of size 1e-3..1e4, far from overflow.
+target_compile_options(mrfluid_bem PRIVATE $<$<CXX_COMPILER_ID:GNU,Clang>:-fcx-limited-range>)

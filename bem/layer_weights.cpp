@@ -45,6 +45,33 @@ void arc_weights(complex c, double R, double th1, double th2, complex z, double*
   if (pot) *pot = inv_2pi * arc_log_integral(d, R, th1, th2, 0);
 }
 
+namespace {
+
+// The Legendre coefficients a_jk = (k + 1/2) w_j P_k(t_j) of the Lagrange basis of the
+// q-point Gauss rule (discrete orthogonality), the same for every panel: tabulated once
+// per q, row j. Null if (t, w) is not the rule gauss_legendre(q) makes.
+const double* lagrange_legendre(std::span<const double> t, std::span<const double> w) {
+  static const std::vector<std::vector<double>> table = [] {
+    std::vector<std::vector<double>> all(max_q + 1);
+    for (int q = 1; q <= max_q; ++q) {
+      const GaussLegendre rule = gauss_legendre(q);
+      all[q].resize(std::size_t(q) * std::size_t(q) + 2);
+      double* a = all[q].data();
+      for (int j = 0; j < q; ++j) {
+        legendre_values(rule.t[j], q, a + j * q);
+        for (int k = 0; k < q; ++k) a[j * q + k] *= 0.5 * (2 * k + 1) * rule.w[j];
+      }
+      a[q * q] = rule.t.front(), a[q * q + 1] = rule.w.front();  // to recognise the rule
+    }
+    return all;
+  }();
+  const std::size_t q = t.size();
+  const std::vector<double>& a = table[q];
+  return a[q * q] == t.front() && a[q * q + 1] == w.front() ? a.data() : nullptr;
+}
+
+}  // namespace
+
 void segment_weights(complex a, complex b, std::span<const double> t, std::span<const double> w,
                      Layer layer, complex z, int on_node, std::span<double> pot,
                      std::span<complex> grad) {
@@ -105,13 +132,18 @@ void segment_weights(complex a, complex b, std::span<const double> t, std::span<
   }
 
   double P[max_q];
+  const double* coefficients = lagrange_legendre(t, w);
   const complex nu = complex(0, -1) * h / L;
   for (int j = 0; j < q; ++j) {
-    legendre_values(t[j], q, P);
+    const double* A = coefficients ? coefficients + j * q : P;
+    if (!coefficients) {
+      legendre_values(t[j], q, P);
+      for (int k = 0; k < q; ++k) P[k] *= 0.5 * (2 * k + 1) * w[j];
+    }
     complex sQ = 0, sdQ = 0;
     double sL = 0;
     for (int k = 0; k < q; ++k) {
-      const double ak = 0.5 * (2 * k + 1) * w[j] * P[k];  // Legendre coefficient of e_j
+      const double ak = A[k];  // Legendre coefficient of the Lagrange basis function e_j
       sQ += ak * Q[k];
       sdQ += ak * dQ[k];
       sL += ak * logint[k];
