@@ -82,10 +82,14 @@ NearLists find_near(const BoundaryMesh& mesh, std::span<const complex> targets, 
 void correction_weights(const BoundaryMesh& mesh, const Element& e, complex z, int on_node,
                         std::span<double> pot, std::span<complex> grad) {
   const std::size_t n = e.count;
-  double pw[4096];
-  complex gw[4096];
-  const std::span<double> pp = pot.empty() ? std::span<double>{} : std::span<double>(pw, n);
-  const std::span<complex> gp = grad.empty() ? std::span<complex>{} : std::span<complex>(gw, n);
+  // Scratch for the point weights. Not `complex gw[4096]`: std::complex's constructor
+  // zeroes all 64 kB on every call (5% of a dynamics profile).
+  thread_local std::vector<double> pw;
+  thread_local std::vector<complex> gw;
+  if (pw.size() < n) pw.resize(n), gw.resize(n);
+  const std::span<double> pp = pot.empty() ? std::span<double>{} : std::span<double>(pw.data(), n);
+  const std::span<complex> gp =
+      grad.empty() ? std::span<complex>{} : std::span<complex>(gw.data(), n);
   if (e.kind == Element::Kind::circle) {
     circle_weights(e.c, e.radius, e.theta0, int(n), z, on_node, pot, grad);
   } else if (e.kind == Element::Kind::arc) {
@@ -140,8 +144,10 @@ NearMatrix assemble_near_matrix(const BoundaryMesh& mesh, const NearLists& near)
     A.value_offset[k + 1] = A.value_offset[k] + A.col_count[k];
   A.values.resize(A.value_offset[entries]);
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, nt, 64), [&](auto r) {
-    double pot[4096];
-    complex grad[4096];
+    std::vector<double> pot_buffer(4096);
+    std::vector<complex> grad_buffer(4096);
+    double* pot = pot_buffer.data();
+    complex* grad = grad_buffer.data();
     for (std::size_t t = r.begin(); t != r.end(); ++t) {
       const bool particle = t < mesh.particle_nodes;
       for (std::uint32_t k = near.offset[t]; k < near.offset[t + 1]; ++k) {
