@@ -277,16 +277,29 @@ void Simulation::restore(const State& s) {
     m.problem.particles[k].x = s.positions[k][0], m.problem.particles[k].y = s.positions[k][1];
   m.t = s.t, m.dt = s.dt, m.step = s.step, m.rejected = s.rejected;
   m.contacts = find_contacts(m.problem, m.opt.gap_min, m.contact(), 0, {});
-  // The saved densities are on the nodes this configuration discretizes to: the solve
-  // starts from them exactly.
+  // The saved densities are on the nodes this configuration discretizes to (the same
+  // positions and solver options give the same mesh): the solve starts from them exactly.
   Evaluation saved;
-  saved.field = bem::density_field(bem::discretize(m.problem, m.solver), m.problem, s.densities);
+  if (!s.densities.empty()) {
+    const bem::BoundaryMesh mesh = bem::discretize(m.problem, m.solver);
+    if (s.densities.size() != mesh.size())
+      throw std::invalid_argument(
+          "restore: " + std::to_string(s.densities.size()) + " saved densities for the " +
+          std::to_string(mesh.size()) +
+          " nodes of this configuration (were the solver options changed?)");
+    saved.field = bem::density_field(mesh, m.problem, s.densities);
+  }
   m.current = m.evaluate(m.problem, saved, true);
   if (!m.current.ok)
     throw std::invalid_argument("restore: the saved configuration is not admissible");
   // The saved first stage makes the continued run take exactly the steps the
-  // uninterrupted one would have.
+  // uninterrupted one would have; the saved densities, not those of this re-solve (which
+  // may differ within the GMRES tolerance), start the next solves from the same guess.
   if (s.velocities.size() == m.current.v_raw.size()) m.current.v_raw = s.velocities;
+  if (!s.densities.empty()) {
+    m.current.densities = s.densities;
+    m.current.field = std::move(saved.field);
+  }
   m.observe(0, m.problem);
   m.obs.dt = s.dt;
 }
