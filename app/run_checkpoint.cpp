@@ -20,6 +20,9 @@ void each_counter(W& w, F&& f) {
   f("seconds.matvec", w.solve.matvec);
   f("seconds.observables", w.solve.observables);
   f("seconds.repulsion_and_projection", w.repulsion_and_projection);
+  f("rejected.error", w.rejected_error);
+  f("rejected.inadmissible_stage", w.rejected_inadmissible);
+  f("rejected.overshoot", w.rejected_overshoot);
 }
 
 }  // namespace
