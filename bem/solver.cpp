@@ -78,8 +78,27 @@ struct Solver::Impl {
     for (std::size_t t = np; t < n; ++t) out[t] = pot[t];
     near_matrix.apply(u, out);
     for (std::size_t t = 0; t < np; ++t) out[t] = u[t] - 2 * mesh.contrast[t] * out[t];
+    if (options.mean_completion) add_mean_completion(u, out);
     for (std::size_t t = np; t < n; ++t) out[t] = u[t] + 2 * out[t];
     matvec_seconds += seconds_since(t0);
+  }
+
+  // A particle's own K' maps its mean (net charge) to half of it, so the mean mode of
+  // particle k has the eigenvalue 1 - lambda_k (5e-4 at mu_r = 2000): M near-zero
+  // eigenvalues for GMRES to resolve, while the exact densities have zero mean (no
+  // source inside a particle, SPEC §2.1) and so does the right-hand side. Adding
+  // lambda_k times the mean back moves those eigenvalues to 1 and leaves every zero-mean
+  // density, the solution among them, as it was (the interior Neumann problem's
+  // rank-one completion, one per particle).
+  void add_mean_completion(std::span<const double> u, std::span<double> out) const {
+    const std::size_t M = problem.particles.size();
+    for (std::size_t k = 0; k < M; ++k) {
+      const std::size_t b = mesh.particle_begin[k], e = mesh.particle_begin[k + 1];
+      double mean = 0, length = 0;
+      for (std::size_t t = b; t < e; ++t) mean += mesh.ds[t] * u[t], length += mesh.ds[t];
+      if (length > 0) mean /= length;
+      for (std::size_t t = b; t < e; ++t) out[t] += mesh.contrast[t] * mean;
+    }
   }
 
   // The unknowns carry only what the particles add to the applied potential

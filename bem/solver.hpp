@@ -48,6 +48,10 @@ struct SolverOptions {
   /// `cluster_size` particles each); cluster_gap = 0 turns it off.
   double cluster_gap = 0.25;
   int cluster_size = 8;
+  /// Move each particle's mean mode (eigenvalue 1 - lambda) to 1 by a rank-one
+  /// completion that leaves zero-mean densities, the solution's, unchanged (solver.cpp);
+  /// off only to measure what it saves.
+  bool mean_completion = true;
   int max_iterations = 1000;
   int restart = 200;
   /// Also compute the second, independent formulas of SPEC §3.1-3.2: forces_stress and

@@ -53,7 +53,7 @@ int main(int argc, char** argv) {
   double accuracy = 1e-4, gap = 0.04, mu_r = 2000;
   unsigned seed = 1;
   double tolerance = 0, cluster_gap = 0.25;
-  bool reference = false;
+  bool reference = false, no_mean_completion = false;
   std::string disc = "fourier";
   app.add_option("--count", count, "particles");
   app.add_option("--accuracy", accuracy, "target force accuracy");
@@ -65,6 +65,8 @@ int main(int argc, char** argv) {
   app.add_option("--discretization", disc, "fourier | panel");
   app.add_option("--cluster-gap", cluster_gap, "preconditioner clusters (0: none)");
   app.add_option("--tolerance", tolerance, "GMRES tolerance (0: the solver's default)");
+  app.add_flag("--no-mean-completion", no_mean_completion,
+               "solve without the mean-mode completion (to measure what it saves)");
   app.add_flag("--reference", reference,
                "also solve at accuracy/1000 (fourier) and report the force error against it");
   CLI11_PARSE(app, argc, argv);
@@ -79,6 +81,7 @@ int main(int argc, char** argv) {
                                       .accuracy = accuracy,
                                       .tolerance = tolerance,
                                       .cluster_gap = cluster_gap,
+                                      .mean_completion = !no_mean_completion,
                                       .scheduler = sched});
     setup.push_back(since(t0));
     t0 = clock_type::now();
@@ -109,6 +112,7 @@ int main(int argc, char** argv) {
       {"nodes_per_particle_max", nmax},
       {"gmres_iterations", last.gmres_iterations},
       {"cluster_gap", cluster_gap},
+      {"mean_completion", !no_mean_completion},
       {"clusters", last.clusters},
       {"largest_cluster", last.largest_cluster},
       {"residual", last.residual},

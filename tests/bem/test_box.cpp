@@ -176,3 +176,38 @@ TEST_CASE("many particles: the forces meet the accuracy asked, warm starts conve
     CHECK(warm.converged);
   }
 }
+
+TEST_CASE("mean completion: fewer iterations, the same forces, zero-mean densities") {
+  const auto p = random_box(300, 60, 50, 3);  // area fraction 0.31
+  Solver with(p, {.accuracy = 1e-3, .threads = 2});
+  Solver without(p, {.accuracy = 1e-3, .mean_completion = false, .threads = 2});
+  const auto a = with.solve(), b = without.solve();
+  REQUIRE(a.converged);
+  REQUIRE(b.converged);
+  MESSAGE("GMRES iterations with the completion " << a.gmres_iterations << ", without "
+                                                  << b.gmres_iterations);
+  CHECK(a.gmres_iterations < b.gmres_iterations);
+  double fmax = 0, diff = 0;
+  for (std::size_t k = 0; k < a.forces.size(); ++k) {
+    fmax = std::max(fmax, std::hypot(b.forces[k][0], b.forces[k][1]));
+    diff = std::max(diff,
+                    std::hypot(a.forces[k][0] - b.forces[k][0], a.forces[k][1] - b.forces[k][1]));
+  }
+  CHECK(diff < 1e-3 * fmax);
+  // The net charge of every particle (zero for the exact densities) is no larger with
+  // the completion than without it, and at the level of the GMRES tolerance.
+  auto net_charge = [&](const Solver& s) {
+    double worst = 0, scale = 0;
+    for (std::size_t k = 0; k < p.particles.size(); ++k) {
+      double q = 0, qa = 0;
+      for (std::size_t t = s.particle_begin(k); t < s.particle_end(k); ++t)
+        q += s.weights()[t] * s.densities()[t], qa += s.weights()[t] * std::abs(s.densities()[t]);
+      worst = std::max(worst, std::abs(q)), scale = std::max(scale, qa);
+    }
+    return worst / scale;
+  };
+  MESSAGE("largest net charge / largest |charge| with " << net_charge(with) << ", without "
+                                                        << net_charge(without));
+  CHECK(net_charge(with) <= net_charge(without));
+  CHECK(net_charge(with) < 1e-3 / std::sqrt(300.0));
+}
