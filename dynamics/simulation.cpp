@@ -170,6 +170,7 @@ const Observables& Simulation::step() {
   auto& m = *impl_;
   const DynamicsOptions& o = m.opt;
   const double floor = 1e-12 * o.t_end;
+  bool rejected_this_step = false;
   while (true) {
     const double h = std::min(m.dt, o.t_end - m.t);
     // Every stage of this attempt sees the contacts of this step length.
@@ -178,6 +179,7 @@ const Observables& Simulation::step() {
     project_velocities(m.problem, m.contacts, k1);
     auto reject = [&](double factor, long& cause) {
       ++m.rejected, ++cause;
+      rejected_this_step = true;
       m.dt = h * factor;
       if (m.dt < floor)
         throw std::runtime_error("time step fell below " + std::to_string(floor) +
@@ -226,7 +228,10 @@ const Observables& Simulation::step() {
     m.current = std::move(s4);
     m.t += h;
     ++m.step;
-    m.dt = std::min(o.dt_max, h * std::clamp(factor, 0.2, 5.0));
+    // No growth right after a rejection (Hairer, Norsett & Wanner, II.4): growing again
+    // at once made every other attempt fail in runs with a chain against a wall (170
+    // particles to 6 tau: 340 -> 286 solves for the same trajectory).
+    m.dt = std::min(o.dt_max, h * std::clamp(factor, 0.2, rejected_this_step ? 1.0 : 5.0));
     m.contacts = find_contacts(m.problem, o.gap_min, m.contact(), 0, {});
     m.observe(h, before);
     return m.obs;
