@@ -139,7 +139,8 @@ void project_velocities(const bem::Problem& p, const Contacts& c, std::span<Vec2
 
 double project_positions(bem::Problem& p, double gap_min) {
   double moved = 0;
-  for (int sweep = 0; sweep < 200; ++sweep) {
+  // Gauss-Seidel converges slowly through long clusters; the caller checks the result.
+  for (int sweep = 0; sweep < 1000; ++sweep) {
     double worst = 0;
     for (const auto& c : bem::close_pairs(p, gap_min)) {
       auto& a = p.particles[c.k];

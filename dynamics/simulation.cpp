@@ -202,7 +202,9 @@ const Observables& Simulation::step() {
     // of more than half the gap means the step was too long to trust the stages.
     if (min_gap(next) < o.gap_min) {
       const double push = project_positions(next, o.gap_min);
-      if (push > std::max(o.tolerance, 0.5 * o.gap_min)) {
+      // A projection that has not converged (a large cluster pressed together: the
+      // seed's 30 % case left a gap of 0.0378 R at gap_min 0.04 R) does not count.
+      if (push > std::max(o.tolerance, 0.5 * o.gap_min) || min_gap(next) < o.gap_min * (1 - 1e-9)) {
         reject(0.5, m.work.rejected_overshoot);
         continue;
       }
