@@ -26,10 +26,9 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", MRFLUID_VERSION);
   app.require_subcommand(1);
   const std::vector<mrf::app::Command> commands = {
-      mrf::app::add_solve_command(app),
-      mrf::app::add_run_command(app),
-      mrf::app::add_analyze_command(app),
-      mrf::app::add_plot_command(app),
+      mrf::app::add_solve_command(app),   mrf::app::add_run_command(app),
+      mrf::app::add_analyze_command(app), mrf::app::add_plot_command(app),
+      mrf::app::add_study_command(app),
   };
 
   try {

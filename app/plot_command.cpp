@@ -107,34 +107,36 @@ void check_formats(const std::string& formats) {
 
 int run_plot(const PlotArgs& args) {
   check_formats(args.formats);
-  const nlohmann::json analysis = args.runs.analyze();
+  plot_analysis(args.runs.analyze(), args.out, args.formats, args.times);
+  return 0;
+}
+
+}  // namespace
+
+void plot_analysis(const nlohmann::json& analysis, const fs::path& out, const std::string& formats,
+                   const std::vector<double>& times) {
   const std::string python = find_python();
   const fs::path script = find_script();
-
-  const fs::path out = args.out;
   fs::create_directories(out);
   const fs::path analysis_file = out / "analysis.json";
   write_file_atomically(analysis_file, analysis.dump(2) + "\n");
   std::vector<std::string> command = {
       python,  script.string(), "--analysis", analysis_file.string(),
-      "--out", out.string(),    "--format",   args.formats};
-  if (!args.times.empty()) {
-    std::string times;
-    for (double t : args.times) {
+      "--out", out.string(),    "--format",   formats};
+  if (!times.empty()) {
+    std::string list;
+    for (double t : times) {
       char buffer[32];
       std::snprintf(buffer, sizeof buffer, "%.17g", t);
-      times += (times.empty() ? "" : ",") + std::string(buffer);
+      list += (list.empty() ? "" : ",") + std::string(buffer);
     }
-    command.insert(command.end(), {"--times", times});
+    command.insert(command.end(), {"--times", list});
   }
   const int status = run_program(command, false);
   if (status != 0)
     throw std::runtime_error(script.string() + " failed (exit status " + std::to_string(status) +
                              "; its message is above)");
-  return 0;
 }
-
-}  // namespace
 
 Command add_plot_command(CLI::App& app) {
   auto args = std::make_shared<PlotArgs>();

@@ -11,7 +11,7 @@ find_package(spdlog REQUIRED)
 
 add_library(mrfluid_io
   config.cpp schema.cpp positions_file.cpp units.cpp h5md_writer.cpp checkpoint.cpp xdmf.cpp
-  logging.cpp
+  logging.cpp study_file.cpp
   detail/case_table.cpp detail/overrides.cpp detail/suggest.cpp detail/hdf5.cpp)
 add_library(mrfluid::io ALIAS mrfluid_io)
 set_target_properties(mrfluid_io PROPERTIES EXPORT_NAME io OUTPUT_NAME mrfluid_io)

@@ -1,0 +1,261 @@
+#include "study.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <map>
+#include <mrfluid/dynamics/relaxation_fit.hpp>
+#include <set>
+#include <sstream>
+#include <stdexcept>
+
+namespace mrf::app {
+
+namespace {
+
+using nlohmann::json;
+
+// SPEC §6: the seed's fits (its Fig. 4, 5, 7), for comparison only. Times in s.
+struct SeedRow {
+  double phi, A, t1, C;
+};
+constexpr SeedRow kSeedRows[] = {{0.05, 0.096, 0.055, 1.12},
+                                 {0.10, 0.25, 0.025, 1.26},
+                                 {0.15, 0.37, 0.0099, 1.41},
+                                 {0.20, 0.53, 0.0057, 1.59},
+                                 {0.30, 0.77, 0.0025, 2.01}};
+struct SeedLaw {
+  const char* observable;
+  double A, n, C;
+};
+constexpr SeedLaw kSeedLaws[] = {{"mu_eff", 0.0037, 0.95, -0.01},
+                                 {"kinetic_energy", 0.0017, 1.1, -0.0046}};
+constexpr const char* kObservables[] = {"mu_eff", "kinetic_energy"};
+// The seed's samples are named by their nominal fraction; ours are 0.0507, 0.1017, ...
+constexpr double kFractionMatch = 0.01;
+
+json finite(double v) {
+  return std::isfinite(v) ? json(v) : json(nullptr);
+}
+
+// The seed's row for an area fraction, or null.
+json seed_row(double phi) {
+  for (const SeedRow& r : kSeedRows)
+    if (std::abs(r.phi - phi) < kFractionMatch)
+      return {{"area_fraction", r.phi}, {"A", r.A}, {"t1", r.t1}, {"C", r.C}, {"time_unit", "s"}};
+  return nullptr;
+}
+
+// Mean and spread over the seeds: the sample standard deviation (n - 1) and the standard
+// error of the mean; null where one value cannot give them.
+json spread(const std::vector<double>& v, const std::string& unit) {
+  const double n = double(v.size());
+  double mean = 0, squares = 0;
+  for (double x : v) mean += x / n;
+  for (double x : v) squares += (x - mean) * (x - mean);
+  const double sd = v.size() > 1 ? std::sqrt(squares / (n - 1)) : NAN;
+  return {{"mean", v.empty() ? json(nullptr) : finite(mean)},
+          {"std_dev", finite(sd)},
+          {"std_error", finite(sd / std::sqrt(n))},
+          {"values", v},
+          {"unit", unit}};
+}
+
+// One observable's fits over a case's runs: those that converged.
+json case_fit(const std::vector<const json*>& runs, const char* observable) {
+  std::map<std::string, std::vector<double>> values;
+  std::map<std::string, std::string> units;
+  std::vector<std::string> used;
+  for (const json* run : runs) {
+    const json& fit = (*run)["fits"][observable];
+    if (!fit.value("converged", false)) continue;
+    used.push_back((*run)["name"]);
+    for (const char* p : {"A", "t1", "C"}) {
+      values[p].push_back(fit[p]["value"].get<double>());
+      units[p] = fit[p]["unit"];
+    }
+  }
+  json j = {{"runs", used}, {"converged", used.size()}, {"of", runs.size()}};
+  for (const char* p : {"A", "t1", "C"}) j[p] = spread(values[p], units[p]);
+  return j;
+}
+
+// t1(phi) of the case means (seed eq. 4.2), weighted by their standard errors where every
+// case has one (two seeds or more), as `mrfluid analyze` weights runs by their fits' errors.
+json power_law(const json& cases, const char* observable, const std::string& time_unit) {
+  std::vector<double> phi, t1, sigma;
+  std::vector<std::string> used;
+  for (const json& c : cases) {
+    const json& t = c[observable]["t1"];
+    if (t["mean"].is_null() || c["area_fraction"].is_null()) continue;
+    phi.push_back(c["area_fraction"]);
+    t1.push_back(t["mean"]);
+    sigma.push_back(t["std_error"].is_null() ? 0.0 : t["std_error"].get<double>());
+    used.push_back(c["name"]);
+  }
+  json j = {{"model", "A phi^-n + C"}, {"cases", used}};
+  for (const SeedLaw& s : kSeedLaws)
+    if (std::string(s.observable) == observable)
+      j["seed"] = {{"A", s.A}, {"n", s.n}, {"C", s.C}, {"time_unit", "s"}};
+  const bool weighted = std::all_of(sigma.begin(), sigma.end(), [](double s) { return s > 0; });
+  try {
+    const auto f = dynamics::fit_power_law(phi, t1, weighted ? sigma : std::vector<double>{});
+    auto parameter = [](const dynamics::FitParameter& p, const std::string& unit) {
+      return json{{"value", finite(p.value)}, {"std_error", finite(p.std_error)}, {"unit", unit}};
+    };
+    j["A"] = parameter(f.A, time_unit);
+    j["n"] = parameter(f.n, "1");
+    j["C"] = parameter(f.C, time_unit);
+    j["points"] = f.stats.points;
+    j["rss"] = finite(f.stats.rss);
+    j["converged"] = f.stats.converged;
+    j["status"] = f.stats.status;
+    j["weighted"] = weighted;
+    j["area_fractions"] = phi;
+    j["t1"] = t1;
+    j["t1_std_error"] = sigma;
+  } catch (const std::invalid_argument& e) {
+    j["error"] = e.what();
+  }
+  return j;
+}
+
+std::string format(double v) {
+  char buffer[32];
+  std::snprintf(buffer, sizeof buffer, "%.4g", v);
+  return buffer;
+}
+
+std::string number_or_dash(const json& v) {
+  return v.is_number() ? format(v.get<double>()) : "–";
+}
+
+// "0.0962 ± 0.0012": a case's mean and the spread over its seeds.
+std::string mean_pm(const json& s) {
+  if (s["mean"].is_null()) return "–";
+  std::string text = format(s["mean"].get<double>());
+  if (!s["std_dev"].is_null()) text += " ± " + format(s["std_dev"].get<double>());
+  return text;
+}
+
+// "0.95 ± 0.02": a fitted parameter and its standard error.
+std::string value_pm(const json& p) {
+  std::string text = number_or_dash(p["value"]);
+  if (p["std_error"].is_number()) text += " ± " + format(p["std_error"].get<double>());
+  return text;
+}
+
+}  // namespace
+
+json study_results(const json& analysis, const std::vector<StudyGroup>& groups, const json& about) {
+  std::map<std::string, const json*> by_name;
+  std::set<std::string> time_units;
+  for (const json& run : analysis["runs"]) {
+    by_name[run["name"]] = &run;
+    time_units.insert(run["units"]["time"].get<std::string>());
+  }
+  const std::string time_unit = time_units.size() == 1 ? *time_units.begin() : "mixed";
+  json cases = json::array();
+  for (const StudyGroup& g : groups) {
+    std::vector<const json*> runs;
+    for (const std::string& name : g.runs) runs.push_back(by_name.at(name));
+    const json& first = *runs.front();
+    json c = {
+        {"name", g.name},
+        {"runs", g.runs},
+        {"particles", first["particles"]},
+        {"area_fraction", first["area_fraction"]},
+        {"seed", first["area_fraction"].is_number() ? seed_row(first["area_fraction"].get<double>())
+                                                    : json(nullptr)}};
+    for (const char* o : kObservables) c[o] = case_fit(runs, o);
+    cases.push_back(std::move(c));
+  }
+  json laws;
+  for (const char* o : kObservables)
+    laws[o] = time_unit == "mixed"
+                  ? json{{"error", "the runs' times are in different units (tau and s)"}}
+                  : power_law(cases, o, time_unit);
+  json results = about;
+  results["time_unit"] = time_unit;
+  results["cases"] = cases;
+  results["power_law"] = laws;
+  results["runs"] = analysis["runs"];
+  results["power_law_of_runs"] = analysis["power_law"];
+  return results;
+}
+
+std::string study_markdown(const json& r) {
+  const std::string t = r["time_unit"];
+  std::ostringstream md;
+  md << "# mrfluid study " << r["study"].get<std::string>()
+     << (r["quick"].get<bool>() ? " --quick" : "") << "\n\n";
+  if (r["quick"].get<bool>())
+    md << "**The quick variant**: fewer particles and a short time, a smoke test; not the "
+          "seed's experiment.\n\n";
+  md << "mrfluid " << r["mrfluid_version"].get<std::string>() << ", " << r["runs"].size()
+     << " runs, wall time " << format(r["wall_seconds"].get<double>()) << " s on "
+     << r["threads"].get<int>() << " threads. Times in " << t
+     << " (the cases' unit); the seed's values (SPEC §6) are in s. "
+        "± after a case's value: the standard deviation over its seeds; after a power-law "
+        "parameter: the fit's standard error.\n\n";
+
+  md << "## μ_eff(t) = A (1 − exp(−t/t1)) + C per area fraction (SPEC §5; seed Fig. 4)\n\n"
+     << "| case | φ | N | fits | A | t1 (" << t << ") | C | seed A | seed t1 (s) | seed C |\n"
+     << "|---|---|---|---|---|---|---|---|---|---|\n";
+  for (const json& c : r["cases"]) {
+    const json& f = c["mu_eff"];
+    const json& seed = c["seed"];
+    md << "| " << c["name"].get<std::string>() << " | " << number_or_dash(c["area_fraction"])
+       << " | " << c["particles"].get<long>() << " | " << f["converged"].get<long>() << "/"
+       << f["of"].get<long>() << " | " << mean_pm(f["A"]) << " | " << mean_pm(f["t1"]) << " | "
+       << mean_pm(f["C"]) << " | "
+       << (seed.is_null()
+               ? "– | – | –"
+               : format(seed["A"]) + " | " + format(seed["t1"]) + " | " + format(seed["C"]))
+       << " |\n";
+  }
+  md << "\n## E(t) = A exp(−t/t1) + C per area fraction (SPEC §5; seed Fig. 6)\n\n"
+     << "| case | φ | N | fits | A | t1 (" << t << ") | C |\n|---|---|---|---|---|---|---|\n";
+  for (const json& c : r["cases"]) {
+    const json& f = c["kinetic_energy"];
+    md << "| " << c["name"].get<std::string>() << " | " << number_or_dash(c["area_fraction"])
+       << " | " << c["particles"].get<long>() << " | " << f["converged"].get<long>() << "/"
+       << f["of"].get<long>() << " | " << mean_pm(f["A"]) << " | " << mean_pm(f["t1"]) << " | "
+       << mean_pm(f["C"]) << " |\n";
+  }
+  md << "\nA and C of E(t) in " << r["runs"][0]["units"]["kinetic_energy"].get<std::string>()
+     << ".\n\n## t1 = A φ^(−n) + C across area fractions (seed eq. 4.2; Fig. 5, 7)\n\n"
+     << "| t1 from | A (" << t << ") | n | C (" << t
+     << ") | cases | weighted | seed A (s) | seed n | seed C (s) |\n"
+     << "|---|---|---|---|---|---|---|---|---|\n";
+  for (const auto& [label, key] : {std::pair{"μ_eff", "mu_eff"}, {"E", "kinetic_energy"}}) {
+    const json& law = r["power_law"][key];
+    const json& seed = law["seed"];
+    md << "| " << label << " | ";
+    if (law.contains("error"))
+      md << "no fit: " << law["error"].get<std::string>() << " | | | " << law["cases"].size()
+         << " | ";
+    else
+      md << value_pm(law["A"]) << " | " << value_pm(law["n"]) << " | " << value_pm(law["C"])
+         << " | " << law["points"].get<long>() << " | "
+         << (law["weighted"].get<bool>() ? "yes" : "no");
+    md << " | " << format(seed["A"]) << " | " << format(seed["n"]) << " | " << format(seed["C"])
+       << " |\n";
+  }
+  md << "\n## Runs\n\n| run | φ | N | rows | t1 of μ_eff (" << t << ") | t1 of E (" << t
+     << ") |\n|---|---|---|---|---|---|\n";
+  for (const json& run : r["runs"]) {
+    md << "| " << run["name"].get<std::string>() << " | " << number_or_dash(run["area_fraction"])
+       << " | " << run["particles"].get<long>() << " | " << run["rows"].get<long>();
+    for (const char* o : kObservables) {
+      const json& fit = run["fits"][o];
+      md << " | " << (fit.contains("t1") ? value_pm(fit["t1"]) : "–")
+         << (fit.value("converged", false) ? "" : " (not converged)");
+    }
+    md << " |\n";
+  }
+  md << "\nFigures: figures/ (`mrfluid plot` of the runs; docs/analysis.md).\n";
+  return md.str();
+}
+
+}  // namespace mrf::app
