@@ -14,6 +14,7 @@
 #include <cmath>
 #include <condition_variable>
 #include <cstdio>
+#include <fstream>
 #include <iostream>
 #include <memory>
 #include <mrfluid/io/logging.hpp>
@@ -21,6 +22,7 @@
 #include <mrfluid/io/units.hpp>
 #include <mutex>
 #include <nlohmann/json.hpp>
+#include <sstream>
 #include <thread>
 
 #include "command.hpp"
@@ -83,7 +85,7 @@ std::vector<std::string> scaled(const io::StudyPlan& plan, const io::StudyCase& 
     throw io::ConfigError(plan.where_scale + ": quick.scale needs a box (domain.kind = \"box\")");
   const long count = std::lround(double(p.particles.size()) * plan.scale);
   if (count < 1)
-    throw io::ConfigError(plan.where_scale + ": quick.scale = " + number(plan.scale) +
+    throw io::ConfigError(plan.where_scale + ": quick.scale = " + std::to_string(plan.scale) +
                           " leaves no particle of " + std::to_string(p.particles.size()));
   const double side = std::sqrt(plan.scale) * io::length_unit(full);
   return {"particles.count=" + std::to_string(count),
@@ -109,6 +111,13 @@ io::Case run_case(const io::StudyPlan& plan, const io::StudyCase& sc, long seed,
   }
 }
 
+bool same_text(const fs::path& file, const std::string& text) {
+  std::ifstream in(file, std::ios::binary);
+  std::ostringstream content;
+  content << in.rdbuf();
+  return in && content.str() == text;
+}
+
 // What to do with a run's directory; throws io::ConfigError where it holds something that
 // only --force may replace.
 void plan_directory(StudyRun& r, bool force) {
@@ -121,7 +130,11 @@ void plan_directory(StudyRun& r, bool force) {
     r.replace = true;
   };
   if (!fs::exists(r.dir / "checkpoint.h5", error)) {
-    refuse("not empty and not a run this study can continue (no checkpoint.h5)");
+    // Killed between creating its files and its first checkpoint: nothing to lose.
+    if (same_text(r.dir / "config.toml", r.c.merged_config + "\n"))
+      r.replace = true;
+    else
+      refuse("not empty and not a run this study can continue (no checkpoint.h5)");
     return;
   }
   std::optional<SavedRun> saved;

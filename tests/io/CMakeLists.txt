@@ -79,3 +79,13 @@ foreach(case 05:170 10:341 15:511 20:682 30:1024)
   set_tests_properties(app_seed_${pct}_check PROPERTIES PASS_REGULAR_EXPRESSION
                        "^ok: .*seed-${pct}.toml: ${count} particles, .* t_end = 0.09 s")
 endforeach()
+
+# mrfluid study (issue 6; check_study.py): the --quick variant of the seed's study end to
+# end (every run's outputs, study.json and study.md, skip on a second invocation, a killed
+# --threads 1 study continued to the exact positions of a --threads 2 one), and bad study
+# files (exit 2, the key and line named).
+set(check_study ${h5py_python} ${CMAKE_CURRENT_SOURCE_DIR}/check_study.py)
+foreach(mode run errors)
+  add_test(NAME app_study_${mode} COMMAND ${check_study} ${mode} ${mrfluid}
+                                          ${PROJECT_SOURCE_DIR}/examples/seed-study.toml)
+endforeach()

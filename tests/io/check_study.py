@@ -1,0 +1,236 @@
+"""End-to-end tests of `mrfluid study` (ctest runs one mode per test; see CMakeLists.txt).
+
+  check_study.py run MRFLUID STUDY      the --quick study with --threads 2: every run
+                                        directory holds a complete `mrfluid run` output
+                                        (check_run.check_outputs), study.json and study.md
+                                        have their fields and the seed's values, figures/;
+                                        a second invocation skips every run and gives the
+                                        same results; the same study with --threads 1,
+                                        killed (SIGKILL) after a few steps and continued by
+                                        a second invocation, ends with exactly the positions
+                                        of the first; a run of another configuration in the
+                                        directory is refused (exit 2) unless --force
+  check_study.py errors MRFLUID STUDY   bad study files and command lines: exit 2, the
+                                        file:line and key named, nothing written
+Needs h5py (python3-h5py).
+"""
+import json
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+import tomllib
+
+import h5py
+import numpy as np
+
+from check_run import check_outputs  # beside this file
+
+SEED_T1 = {0.10: 0.025, 0.20: 0.0057, 0.30: 0.0025}  # SPEC §6, for the quick cases
+VARYING = {"wall_seconds", "runs_started"}  # what may differ between invocations
+
+
+def study(exe, *args, expect=0, timeout=600):
+    start = time.monotonic()
+    p = subprocess.run([exe, "study", *args], capture_output=True, text=True, timeout=timeout)
+    sys.stderr.write(p.stderr)
+    assert p.returncode == expect, f"exit {p.returncode}, expected {expect}: {args}"
+    if expect == 2:
+        assert p.stderr.startswith("mrfluid: error: "), p.stderr
+    return p, time.monotonic() - start
+
+
+def load(path):
+    with open(path) as f:
+        return json.load(f)
+
+
+def results(out):
+    """study.json without the fields that depend on the invocation."""
+    j = load(os.path.join(out, "study.json"))
+    return {k: v for k, v in j.items() if k not in VARYING}
+
+
+def final_positions(run_dir):
+    with h5py.File(os.path.join(run_dir, "trajectory.h5"), "r") as h5:
+        p = h5["particles/all/position"]
+        return list(p["step"][:]), p["value"][-1]
+
+
+def check_study_outputs(out, plan):
+    names = [f"{c[:-5]}-s{s}" for c in plan["cases"] for s in plan["seeds"]]
+    j = load(os.path.join(out, "study.json"))
+    assert j["quick"] is True and j["seeds"] == plan["seeds"] and j["scale"] == plan["scale"]
+    assert j["overrides"] == plan["set"] and j["time_unit"] == "s"
+    assert [r["name"] for r in j["runs"]] == names
+    assert [c["name"] for c in j["cases"]] == [c[:-5] for c in plan["cases"]]
+    for run in j["runs"]:
+        d = os.path.join(out, run["name"])
+        with open(os.path.join(d, "config.toml"), "rb") as f:
+            config = tomllib.load(f)
+        seed = int(run["name"].rsplit("-s", 1)[1])
+        assert config["particles"]["seed"] == seed, config["particles"]
+        assert config["solver"]["accuracy"] == 1e-2
+        check_outputs(d, run["particles"], config["dynamics"]["t_end"], every=5,
+                      time_unit="s", length_unit="m")
+    phis = []
+    for c in j["cases"]:
+        runs = [r for r in j["runs"] if r["name"] in c["runs"]]
+        assert len(runs) == len(plan["seeds"]) and c["particles"] == runs[0]["particles"]
+        phis.append(c["area_fraction"])
+        nominal = min(SEED_T1, key=lambda f: abs(f - c["area_fraction"]))
+        assert abs(nominal - c["area_fraction"]) < 0.01, c["area_fraction"]  # the scale keeps phi
+        assert c["seed"]["t1"] == SEED_T1[nominal]
+        for o in ("mu_eff", "kinetic_energy"):
+            f = c[o]
+            assert f["of"] == len(runs) and f["converged"] == len(f["runs"])
+            t1 = [r["fits"][o]["t1"]["value"] for r in runs if r["fits"][o].get("converged")]
+            assert f["t1"]["values"] == t1
+            if t1:
+                assert abs(f["t1"]["mean"] - sum(t1) / len(t1)) <= 1e-12 * abs(f["t1"]["mean"])
+            if len(t1) > 1:
+                assert abs(f["t1"]["std_dev"] - float(np.std(t1, ddof=1))) <= 1e-9 * max(t1)
+    assert phis == sorted(phis) and len(set(phis)) == 3
+    for o, n in (("mu_eff", 0.95), ("kinetic_energy", 1.1)):
+        law = j["power_law"][o]
+        assert law["seed"]["n"] == n and law["model"] == "A phi^-n + C"
+        assert "n" in law or "error" in law, law
+    with open(os.path.join(out, "study.md")) as f:
+        md = f.read()
+    for text in ("| case | φ | N | fits | A | t1 (s) | C | seed A | seed t1 (s) | seed C |",
+                 "| 0.95 |", "| 1.1 |", "--quick", "not the seed's experiment",
+                 "| seed-30-s2 |"):
+        assert text in md, text
+    return j
+
+
+def kill_early(exe, args, out):
+    """Starts the study and SIGKILLs it once some run has a few rows of observables."""
+    p = subprocess.Popen([exe, "study", *args], stdout=subprocess.DEVNULL,
+                         stderr=subprocess.DEVNULL)
+    try:
+        deadline = time.monotonic() + 300
+        while time.monotonic() < deadline and p.poll() is None:
+            rows = 0
+            for d in (os.listdir(out) if os.path.isdir(out) else []):
+                csv = os.path.join(out, d, "observables.csv")
+                if os.path.exists(csv):
+                    with open(csv) as f:
+                        rows = max(rows, f.read().count("\n") - 1)
+            if rows >= 6:
+                break
+            time.sleep(0.02)
+        assert p.poll() is None, "the study ended before it could be killed"
+        p.send_signal(signal.SIGKILL)
+        p.wait()
+    finally:
+        if p.poll() is None:
+            p.kill()
+            p.wait()
+    done = [d for d in os.listdir(out) if os.path.exists(os.path.join(out, d, "summary.json"))]
+    assert len(done) < 6, "every run had finished: nothing was cut short"
+
+
+def check_run(exe, study_file):
+    with open(study_file, "rb") as f:
+        plan = tomllib.load(f)["quick"]
+    tmp = tempfile.mkdtemp(prefix="mrfluid-study-")
+    try:
+        a = os.path.join(tmp, "a")
+        _, first = study(exe, study_file, "--quick", "--out", a, "--threads", "2")
+        check_study_outputs(a, plan)
+        for fig in ("mu_eff.png", "kinetic_energy.svg", "t1.png", "snapshots-seed-10-s1.png"):
+            assert os.path.getsize(os.path.join(a, "figures", fig)) > 0, fig
+        before = results(a)
+
+        # Again: every run finished, so nothing runs; the results are the same.
+        p, second = study(exe, study_file, "--quick", "--out", a, "--threads", "2",
+                          "--no-figures")
+        assert "6 finished already" in p.stderr, p.stderr
+        assert load(os.path.join(a, "study.json"))["runs_started"] == 0
+        assert results(a) == before
+        assert second < first / 2 + 1, (first, second)
+
+        # --threads 1, killed and continued: the positions of the uninterrupted --threads 2
+        # study exactly (the FMM and the dynamics do not depend on the thread count).
+        b = os.path.join(tmp, "b")
+        args = [study_file, "--quick", "--out", b, "--threads", "1", "--no-figures"]
+        kill_early(exe, args, b)
+        p, _ = study(exe, *args)
+        assert "continuing from its checkpoint" in p.stderr, p.stderr
+        check_study_outputs(b, plan)
+        for run in before["runs"]:
+            steps_a, pos_a = final_positions(os.path.join(a, run["name"]))
+            steps_b, pos_b = final_positions(os.path.join(b, run["name"]))
+            assert steps_a == steps_b, run["name"]
+            assert np.array_equal(pos_a, pos_b), (run["name"], np.abs(pos_a - pos_b).max())
+        assert results(b)["cases"] == before["cases"]
+
+        # Another configuration in the same directories: refused, nothing changed; --force
+        # starts those runs over.
+        other = ["--set", "dynamics.t_end=0.0008"]
+        p, _ = study(exe, study_file, "--quick", "--out", a, *other, "--no-figures", expect=2)
+        assert "seed-10-s1" in p.stderr and "--force" in p.stderr, p.stderr
+        assert results(a) == before
+    finally:
+        shutil.rmtree(tmp)
+
+
+BAD = [  # (study file text, what the message must name)
+    ('cases = ["seed-10.toml"]\nseedz = [1]\n', ["study.toml:2:1", "seedz"]),
+    ('cases = ["seed-10.toml"]\nseeds = [1, -2]\n', ["study.toml:2:13", "seeds", ">= 0"]),
+    ('cases = ["seed-10.toml"]\nseeds = [1, 1]\n', ["study.toml:2:13", "twice"]),
+    ('cases = ["seed-99.toml"]\n', ["study.toml:1:10", "cases", "no such case file"]),
+    ('seeds = [1]\n', ["study.toml", "cases: required"]),
+    ('cases = "seed-10.toml"\n', ["study.toml:1:9", "cases", "list"]),
+    ('cases = ["seed-10.toml"]\nset = ["solver.acuracy=1e-3"]\n',
+     ["study.toml:2:8", "solver.acuracy", "did you mean solver.accuracy"]),
+    ('cases = ["seed-10.toml"]\nset = ["particles.seed=3"]\n', ["study.toml:2:8", "seeds"]),
+    ('cases = ["seed-10.toml"]\n[quick]\nscale = 2.0\n', ["study.toml:3:9", "quick.scale"]),
+    ('cases = ["seed-10.toml"]\n[quick]\nparticles = 3\n', ["study.toml:3:1", "quick.particles"]),
+    ('cases = ["seed-10.toml"]\nset = ["solver.accuracy=2.0"]\n',
+     ["study.toml:1:10", "seed-10.toml", "solver.accuracy"]),
+    ('cases = ["seed-10.toml"\n', ["study.toml:", "TOML syntax error"]),
+]
+
+
+def check_errors(exe, study_file):
+    tmp = tempfile.mkdtemp(prefix="mrfluid-study-errors-")
+    try:
+        examples = os.path.dirname(os.path.abspath(study_file))
+        shutil.copy(os.path.join(examples, "seed-10.toml"), tmp)
+        bad = os.path.join(tmp, "study.toml")
+        out = os.path.join(tmp, "out")
+        for text, named in BAD:
+            with open(bad, "w") as f:
+                f.write(text)
+            p, _ = study(exe, bad, "--out", out, expect=2)
+            for word in named:
+                assert word in p.stderr, (text, word, p.stderr)
+            assert not os.path.exists(out), text
+        # The command line: --set of the seed, a bad --set, a missing study file.
+        p, _ = study(exe, study_file, "--out", out, "--set", "particles.seed=4", expect=2)
+        assert "particles.seed" in p.stderr
+        p, _ = study(exe, study_file, "--quick", "--out", out, "--set", "dynamics.t_end=-1",
+                     expect=2)
+        assert "dynamics.t_end" in p.stderr and "seed-study.toml" in p.stderr, p.stderr
+        study(exe, os.path.join(tmp, "absent.toml"), "--out", out, expect=2)
+        assert not os.path.exists(out)
+        # An --out that holds something else is not written into without --force.
+        os.mkdir(out)
+        with open(os.path.join(out, "notes.txt"), "w") as f:
+            f.write("mine\n")
+        p, _ = study(exe, study_file, "--quick", "--out", out, expect=2)
+        assert out in p.stderr and "--force" in p.stderr, p.stderr
+        assert os.listdir(out) == ["notes.txt"]
+    finally:
+        shutil.rmtree(tmp)
+
+
+if __name__ == "__main__":
+    mode, exe, study_file = sys.argv[1:4]
+    {"run": check_run, "errors": check_errors}[mode](exe, study_file)
+    print(f"check_study {mode}: ok")
