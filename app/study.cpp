@@ -168,6 +168,10 @@ json study_results(const json& analysis, const std::vector<StudyGroup>& groups, 
         {"seed", first["area_fraction"].is_number() ? seed_row(first["area_fraction"].get<double>())
                                                     : json(nullptr)}};
     for (const char* o : kObservables) c[o] = case_fit(runs, o);
+    std::vector<double> final_mu;
+    for (const json* run : runs)
+      if ((*run)["mu_eff_final"].is_number()) final_mu.push_back((*run)["mu_eff_final"]);
+    c["mu_eff_final"] = spread(final_mu, "1");
     cases.push_back(std::move(c));
   }
   json laws;
@@ -200,15 +204,16 @@ std::string study_markdown(const json& r) {
         "parameter: the fit's standard error.\n\n";
 
   md << "## μ_eff(t) = A (1 − exp(−t/t1)) + C per area fraction (SPEC §5; seed Fig. 4)\n\n"
-     << "| case | φ | N | fits | A | t1 (" << t << ") | C | seed A | seed t1 (s) | seed C |\n"
-     << "|---|---|---|---|---|---|---|---|---|---|\n";
+     << "| case | φ | N | fits | A | t1 (" << t
+     << ") | C | μ_eff at t_end | seed A | seed t1 (s) | seed C |\n"
+     << "|---|---|---|---|---|---|---|---|---|---|---|\n";
   for (const json& c : r["cases"]) {
     const json& f = c["mu_eff"];
     const json& seed = c["seed"];
     md << "| " << c["name"].get<std::string>() << " | " << number_or_dash(c["area_fraction"])
        << " | " << c["particles"].get<long>() << " | " << f["converged"].get<long>() << "/"
        << f["of"].get<long>() << " | " << mean_pm(f["A"]) << " | " << mean_pm(f["t1"]) << " | "
-       << mean_pm(f["C"]) << " | "
+       << mean_pm(f["C"]) << " | " << mean_pm(c["mu_eff_final"]) << " | "
        << (seed.is_null()
                ? "– | – | –"
                : format(seed["A"]) + " | " + format(seed["t1"]) + " | " + format(seed["C"]))

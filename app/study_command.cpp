@@ -111,11 +111,16 @@ io::Case run_case(const io::StudyPlan& plan, const io::StudyCase& sc, long seed,
   }
 }
 
-bool same_text(const fs::path& file, const std::string& text) {
+std::string read_text(const fs::path& file) {
   std::ifstream in(file, std::ios::binary);
   std::ostringstream content;
   content << in.rdbuf();
-  return in && content.str() == text;
+  return content.str();
+}
+
+bool same_text(const fs::path& file, const std::string& text) {
+  std::error_code error;
+  return fs::exists(file, error) && read_text(file) == text;
 }
 
 // What to do with a run's directory; throws io::ConfigError where it holds something that
@@ -340,7 +345,10 @@ int run_study(const StudyArgs& args) {
 
   std::vector<fs::path> dirs;
   for (const auto& r : runs) dirs.push_back(r->dir);
-  const nlohmann::json analysis = analyze_runs(dirs, 0);
+  nlohmann::json analysis = analyze_runs(dirs, 0);
+  for (nlohmann::json& run : analysis["runs"])  // mu_eff at t_end: the gap_min study's number
+    run["mu_eff_final"] = nlohmann::json::parse(
+        read_text(fs::path(run["dir"].get<std::string>()) / "summary.json"))["final"]["mu_eff"];
   const nlohmann::json about = {{"mrfluid_version", MRFLUID_VERSION},
                                 {"study", plan.source},
                                 {"quick", plan.quick},

@@ -93,6 +93,9 @@ def check_study_outputs(out, plan):
                 assert abs(f["t1"]["mean"] - sum(t1) / len(t1)) <= 1e-12 * abs(f["t1"]["mean"])
             if len(t1) > 1:
                 assert abs(f["t1"]["std_dev"] - float(np.std(t1, ddof=1))) <= 1e-9 * max(t1)
+        final = [load(os.path.join(out, r["name"], "summary.json"))["final"]["mu_eff"]
+                 for r in runs]
+        assert c["mu_eff_final"]["values"] == final
     assert phis == sorted(phis) and len(set(phis)) == 3
     for o, n in (("mu_eff", 0.95), ("kinetic_energy", 1.1)):
         law = j["power_law"][o]
@@ -100,7 +103,8 @@ def check_study_outputs(out, plan):
         assert "n" in law or "error" in law, law
     with open(os.path.join(out, "study.md")) as f:
         md = f.read()
-    for text in ("| case | φ | N | fits | A | t1 (s) | C | seed A | seed t1 (s) | seed C |",
+    for text in ("| case | φ | N | fits | A | t1 (s) | C | μ_eff at t_end | seed A | seed t1 (s) "
+                 "| seed C |",
                  "| 0.95 |", "| 1.1 |", "--quick", "not the seed's experiment",
                  "| seed-30-s2 |"):
         assert text in md, text
