@@ -196,9 +196,17 @@ std::string study_markdown(const json& r) {
   if (r["quick"].get<bool>())
     md << "**The quick variant**: fewer particles and a short time, a smoke test; not the "
           "seed's experiment.\n\n";
+  double longest = 0, sum = 0;
+  for (const json& run : r["runs"]) {
+    longest = std::max(longest, run["wall_seconds"].get<double>());
+    sum += run["wall_seconds"].get<double>();
+  }
   md << "mrfluid " << r["mrfluid_version"].get<std::string>() << ", " << r["runs"].size()
-     << " runs, wall time " << format(r["wall_seconds"].get<double>()) << " s on "
-     << r["threads"].get<int>() << " threads. Times in " << t
+     << " runs on " << r["threads"].get<int>() << " threads: wall time of the runs "
+     << format(longest) << " s for the longest, " << format(sum)
+     << " s summed (their own clocks, all invocations); of this invocation "
+     << format(r["wall_seconds"].get<double>()) << " s, " << r["runs_started"].get<long>()
+     << " runs started. Times in " << t
      << " (the cases' unit); the seed's values (SPEC §6) are in s. "
         "± after a case's value: the standard deviation over its seeds; after a power-law "
         "parameter: the fit's standard error.\n\n";

@@ -346,9 +346,12 @@ int run_study(const StudyArgs& args) {
   std::vector<fs::path> dirs;
   for (const auto& r : runs) dirs.push_back(r->dir);
   nlohmann::json analysis = analyze_runs(dirs, 0);
-  for (nlohmann::json& run : analysis["runs"])  // mu_eff at t_end: the gap_min study's number
-    run["mu_eff_final"] = nlohmann::json::parse(
-        read_text(fs::path(run["dir"].get<std::string>()) / "summary.json"))["final"]["mu_eff"];
+  for (nlohmann::json& run : analysis["runs"]) {
+    const auto summary =
+        nlohmann::json::parse(read_text(fs::path(run["dir"].get<std::string>()) / "summary.json"));
+    run["mu_eff_final"] = summary["final"]["mu_eff"];  // what the gap_min study reports
+    run["wall_seconds"] = summary["wall_seconds"];     // of the whole run, all invocations
+  }
   const nlohmann::json about = {{"mrfluid_version", MRFLUID_VERSION},
                                 {"study", plan.source},
                                 {"quick", plan.quick},
