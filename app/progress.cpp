@@ -27,10 +27,13 @@ std::string human_duration(double seconds) {
   return buffer;
 }
 
-Progress::Progress(io::CommandLog& log, double t_end, double time_unit, std::string_view time_name)
+Progress::Progress(io::CommandLog& log, double t_end, double time_unit, std::string_view time_name,
+                   double t_start, long step_start)
     : log_(log),
       t_end_(t_end),
       time_unit_(time_unit),
+      t_start_(t_start),
+      step_start_(step_start),
       time_name_(time_name),
       start_(Clock::now()),
       last_status_(start_),
@@ -43,7 +46,8 @@ double Progress::seconds_since(Clock::time_point t) const {
 std::string Progress::line(const dynamics::Observables& o) const {
   const double wall = seconds_since(start_);
   // Cumulative rate of simulated time; no ETA before any time has passed.
-  const double eta = o.t > 0 ? (t_end_ - o.t) * wall / o.t : NAN;
+  const double done = o.t - t_start_;
+  const double eta = done > 0 ? (t_end_ - o.t) * wall / done : NAN;
   // What matters most first: a narrow terminal cuts the line at its width.
   char buffer[256];
   std::snprintf(buffer, sizeof buffer,
@@ -51,7 +55,7 @@ std::string Progress::line(const dynamics::Observables& o) const {
                 "%.3g steps/s, mu_eff = %.6g",
                 o.t * time_unit_, t_end_ * time_unit_, time_name_.c_str(), 100 * o.t / t_end_,
                 human_duration(eta).c_str(), o.step, o.rejected, o.dt * time_unit_,
-                wall > 0 ? double(o.step) / wall : 0.0, o.mu_eff);
+                wall > 0 ? double(o.step - step_start_) / wall : 0.0, o.mu_eff);
   return buffer;
 }
 

@@ -15,8 +15,11 @@ namespace mrf::app {
 class Progress {
  public:
   /// `t_end` in reduced units; times are shown multiplied by `time_unit` and labelled
-  /// `time_name` ("tau" or "s"). The clock starts here.
-  Progress(io::CommandLog& log, double t_end, double time_unit, std::string_view time_name);
+  /// `time_name` ("tau" or "s"). The clock starts here, at simulated time `t_start` and
+  /// step `step_start` (a resumed run's), so that rates and the ETA count only the time
+  /// simulated since.
+  Progress(io::CommandLog& log, double t_end, double time_unit, std::string_view time_name,
+           double t_start = 0, long step_start = 0);
 
   void update(const dynamics::Observables& o);
   /// The last line, logged whatever the time since the one before.
@@ -31,7 +34,8 @@ class Progress {
   double seconds_since(Clock::time_point t) const;
 
   io::CommandLog& log_;
-  double t_end_, time_unit_;
+  double t_end_, time_unit_, t_start_;
+  long step_start_;
   std::string time_name_;
   Clock::time_point start_, last_status_, last_line_;
 };

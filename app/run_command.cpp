@@ -36,7 +36,9 @@ int simulate_logged(PreparedRun& run) {
   io::CommandLog log(run.dir / "mrfluid.log");
   try {
     const auto names = io::unit_names(run.c);
-    Progress progress(log, run.c.dynamics.t_end, io::time_unit(run.c), names.time);
+    const dynamics::Observables& start = run.sim->observables();  // a resumed run's state
+    Progress progress(log, run.c.dynamics.t_end, io::time_unit(run.c), names.time, start.t,
+                      start.step);
     simulate(run, log.log(),
              {.step = [&](const dynamics::Observables& o) { progress.update(o); },
               .finish = [&](const dynamics::Observables& o) { progress.finish(o); }});
