@@ -2,6 +2,7 @@
 #include <cmath>
 #include <mrfluid/bem/density_field.hpp>
 #include <mrfluid/bem/discretization.hpp>
+#include <mrfluid/bem/layer_weights.hpp>
 #include <numbers>
 #include <stdexcept>
 #include <string>
@@ -20,27 +21,15 @@ double perimeter_coordinate(const Problem& p, complex z, complex nu) {
   return 2 * p.Lx + p.Ly + (p.Ly - z.imag());                   // left
 }
 
-// The trigonometric interpolant of n equispaced values (node j at theta0 + 2 pi j / n),
-// evaluated at `angles`: modes |m| < n/2 in full, the Nyquist mode of an even n halved
-// into its cosine so that the interpolant is real and passes through the values.
+// The trigonometric interpolant of the circle's values (circle_coefficients) at `angles`.
 void trigonometric_resample(const DensityField::Circle& from, std::span<const double> angles,
                             std::span<double> out) {
-  const std::size_t n = from.values.size();
-  const std::size_t K = n / 2;
-  std::vector<complex> c(K + 1, 0.0);
-  for (std::size_t j = 0; j < n; ++j) {
-    const double phi = from.theta0 + two_pi * double(j) / double(n);
-    const complex step = std::polar(1.0, -phi);
-    complex e = 1.0;
-    for (std::size_t m = 0; m <= K; ++m, e *= step) c[m] += from.values[j] * e;
-  }
-  for (auto& cm : c) cm /= double(n);
-  if (n % 2 == 0 && K > 0) c[K] *= 0.5;
+  const std::vector<complex> c = circle_coefficients(from.theta0, from.values);
   for (std::size_t i = 0; i < angles.size(); ++i) {
     const complex step = std::polar(1.0, angles[i]);
     complex e = step;
     double u = c[0].real();
-    for (std::size_t m = 1; m <= K; ++m, e *= step) u += 2 * (c[m] * e).real();
+    for (std::size_t m = 1; m < c.size(); ++m, e *= step) u += 2 * (c[m] * e).real();
     out[i] = u;
   }
 }

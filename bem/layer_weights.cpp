@@ -260,7 +260,8 @@ std::vector<complex> circle_coefficients(double theta0, std::span<const double> 
     complex e = 1;
     for (int m = 0; m <= M; ++m, e *= step) a[m] += eta[j] * e;
   }
-  for (int m = 0; m <= M; ++m) a[m] *= (m == M ? 0.5 : 1.0) / n;
+  // Only an even n has a Nyquist mode; with an odd n the top mode is a full one.
+  for (int m = 0; m <= M; ++m) a[m] *= (m == M && n % 2 == 0 ? 0.5 : 1.0) / n;
   return a;
 }
 

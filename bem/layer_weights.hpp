@@ -64,7 +64,8 @@ void circle_self_gradient(double theta0, std::span<const double> eta, std::span<
 namespace mrf::bem {
 
 /// Coefficients a_0 .. a_{n/2} of the trigonometric interpolant of the values `eta` at
-/// the n nodes theta0 + 2 pi j / n (the Nyquist one halved): eta = sum_m a_m e^{i m theta}.
+/// the n nodes theta0 + 2 pi j / n (an even n's Nyquist one halved):
+/// eta = a_0 + 2 Re sum_{m >= 1} a_m e^{i m theta}.
 std::vector<complex> circle_coefficients(double theta0, std::span<const double> eta);
 
 /// The single layer of that interpolant at z: the finite multipole expansion outside the
