@@ -31,6 +31,7 @@ find_package(Threads REQUIRED)
 
 include(cmake/mrfluid_settings.cmake)
 include(cmake/mrfluid_install.cmake)
+include(cmake/mrfluid_python.cmake)
 
 # Headers live beside their implementation (fmm/tree.hpp next to fmm/tree.cpp) and are
 # included as <mrfluid/fmm/tree.hpp>, in-tree and installed alike: the build include

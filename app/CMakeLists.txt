@@ -10,19 +10,9 @@ add_executable(mrfluid_cli main.cpp case_options.cpp solve_command.cpp solve_rep
 set_target_properties(mrfluid_cli PROPERTIES OUTPUT_NAME mrfluid)
 target_compile_definitions(mrfluid_cli PRIVATE MRFLUID_VERSION="${PROJECT_VERSION}")
 # mrfluid plot runs mrfluid_plot.py: installed in share/mrfluid, else from the source tree,
-# with a Python that has h5py and matplotlib. The first CMake's Python may lack them (a
-# pyenv, a venv); Debian's python3-h5py and python3-matplotlib are for /usr/bin/python3.
-# The command looks again at run time (plot_command.cpp), so this is only the first guess.
-find_package(Python3 COMPONENTS Interpreter)
-set(plot_python "")
-foreach(candidate ${Python3_EXECUTABLE} /usr/bin/python3)
-  execute_process(COMMAND ${candidate} -c "import h5py, matplotlib" RESULT_VARIABLE no_modules
-                  OUTPUT_QUIET ERROR_QUIET)
-  if(no_modules EQUAL 0)
-    set(plot_python ${candidate})
-    break()
-  endif()
-endforeach()
+# with a Python that has h5py and matplotlib. The command looks again at run time
+# (plot_command.cpp), so this is only the first guess.
+mrfluid_python_with(plot_python "h5py, matplotlib")
 target_compile_definitions(mrfluid_cli PRIVATE MRFLUID_PLOT_PYTHON="${plot_python}"
                            MRFLUID_PLOT_SCRIPT="${CMAKE_CURRENT_SOURCE_DIR}/mrfluid_plot.py")
 target_link_libraries(mrfluid_cli PRIVATE mrfluid::io mrfluid::bem mrfluid::dynamics CLI11::CLI11

@@ -19,17 +19,8 @@ add_test(NAME app_solve_missing_case COMMAND ${check} bad ${mrfluid} ${data}/no_
 add_test(NAME app_solve_overlap COMMAND ${check} bad ${mrfluid} ${data}/two_free.toml
                                         --set "particles.positions=[[0, 0], [1.5, 0]]")
 
-# mrfluid run: check_run.py reads trajectory.h5 with h5py. The Python that CMake finds
-# first may lack it (a pyenv, a venv); Debian's python3-h5py is for /usr/bin/python3.
-set(h5py_python "")
-foreach(candidate ${Python3_EXECUTABLE} /usr/bin/python3)
-  execute_process(COMMAND ${candidate} -c "import h5py, tomllib" RESULT_VARIABLE no_h5py
-                  OUTPUT_QUIET ERROR_QUIET)
-  if(no_h5py EQUAL 0)
-    set(h5py_python ${candidate})
-    break()
-  endif()
-endforeach()
+# mrfluid run: check_run.py reads trajectory.h5 with h5py (cmake/mrfluid_python.cmake).
+mrfluid_python_with(h5py_python "h5py, tomllib")
 if(NOT h5py_python)
   # Fail the tests rather than skip them: a missing package must be seen.
   message(WARNING "no Python with h5py and tomllib (python3-h5py, Python >= 3.11): the "
