@@ -3,6 +3,7 @@
 #include <cmath>
 #include <complex>
 #include <limits>
+#include <mrfluid/dynamics/contact_projection.hpp>
 #include <mrfluid/dynamics/forces.hpp>
 #include <numeric>
 
@@ -104,63 +105,62 @@ Contacts find_contacts(const bem::Problem& p, double gap_min, double contact, do
 
 void project_velocities(const bem::Problem& p, const Contacts& c, std::span<Vec2> v) {
   if (c.pairs.empty() && c.walls.empty()) return;
-  std::vector<complex> n(c.pairs.size()), nw(c.walls.size());
+  std::vector<ContactRow> rows;
+  rows.reserve(c.pairs.size() + c.walls.size());
   for (std::size_t i = 0; i < c.pairs.size(); ++i) {
-    const complex d =
-        centre(p.particles[c.pairs[i].second]) - centre(p.particles[c.pairs[i].first]);
-    n[i] = d / std::abs(d);
+    const auto [k, l] = c.pairs[i];
+    const complex d = centre(p.particles[l]) - centre(p.particles[k]);
+    const complex n = d / std::abs(d);
+    rows.push_back({.k = k, .l = l, .n = {n.real(), n.imag()}, .a = c.pair_allow[i]});
   }
-  for (std::size_t i = 0; i < c.walls.size(); ++i)
-    nw[i] = walls(p, p.particles[c.walls[i].first])[c.walls[i].second].n;
-  // Gauss-Seidel over the contacts: each sweep removes the approach of every contact
-  // given the others; chains of contacts need several sweeps.
-  for (int sweep = 0; sweep < 200; ++sweep) {
-    double worst = 0;
-    for (std::size_t i = 0; i < c.pairs.size(); ++i) {
-      const auto [k, l] = c.pairs[i];
-      const double approach =
-          (v[l][0] - v[k][0]) * n[i].real() + (v[l][1] - v[k][1]) * n[i].imag() + c.pair_allow[i];
-      if (approach >= 0) continue;
-      worst = std::max(worst, -approach);
-      const double half = 0.5 * approach;  // equal and opposite
-      v[k][0] += half * n[i].real(), v[k][1] += half * n[i].imag();
-      v[l][0] -= half * n[i].real(), v[l][1] -= half * n[i].imag();
-    }
-    for (std::size_t i = 0; i < c.walls.size(); ++i) {
-      const std::size_t k = c.walls[i].first;
-      const double into = v[k][0] * nw[i].real() + v[k][1] * nw[i].imag() - c.wall_allow[i];
-      if (into <= 0) continue;
-      worst = std::max(worst, into);
-      v[k][0] -= into * nw[i].real(), v[k][1] -= into * nw[i].imag();
-    }
-    if (worst == 0) break;
+  for (std::size_t i = 0; i < c.walls.size(); ++i) {
+    const auto [k, side] = c.walls[i];
+    const complex n = walls(p, p.particles[k])[side].n;
+    rows.push_back({.k = k, .n = {n.real(), n.imag()}, .a = c.wall_allow[i]});
   }
+  project_on_contacts(rows, v);
 }
 
 double project_positions(bem::Problem& p, double gap_min) {
-  double moved = 0;
-  // Gauss-Seidel converges slowly through long clusters; the caller checks the result.
-  for (int sweep = 0; sweep < 1000; ++sweep) {
-    double worst = 0;
-    for (const auto& c : bem::close_pairs(p, gap_min)) {
-      auto& a = p.particles[c.k];
-      auto& b = p.particles[c.l];
-      const complex d = centre(b) - centre(a);
-      const complex n = d / std::abs(d);
-      const double push = 0.5 * (gap_min - c.gap) * (1 + 1e-12) + 1e-15;
-      a.x -= push * n.real(), a.y -= push * n.imag();
-      b.x += push * n.real(), b.y += push * n.imag();
-      worst = std::max(worst, push);
-    }
-    for_each_wall_contact(p, gap_min, [&](std::size_t k, const Wall& w) {
-      auto& a = p.particles[k];
-      const double push = (gap_min - w.gap) * (1 + 1e-12) + 1e-15;
-      a.x -= push * w.n.real(), a.y -= push * w.n.imag();
-      worst = std::max(worst, push);
+  const std::size_t M = p.particles.size();
+  // The target sits a little above gap_min, so that the new positions' round-off
+  // (1e-14 at x ~ 100 R) cannot leave a gap below it.
+  const double target = gap_min * (1 + 1e-10) + 1e-13, slack = 1e-11 * gap_min;
+  std::vector<Vec2> total(M, {0, 0});
+  for (int round = 0; round < 10; ++round) {
+    double overlap = 0;
+    for (const auto& c : bem::close_pairs(p, gap_min)) overlap = std::max(overlap, gap_min - c.gap);
+    for_each_wall_contact(p, gap_min, [&](std::size_t, const Wall& w) {
+      overlap = std::max(overlap, gap_min - w.gap);
     });
-    moved = std::max(moved, worst);
-    if (worst == 0) break;
+    if (overlap == 0) break;
+    // The displacement u is the nearest one (contact_projection.hpp) that brings every
+    // linearised gap to the target; the true gap |d + u_l - u_k| - 2 is never below its
+    // linearisation, so the rows hold after the move. Pairs a little further apart join
+    // as rows, since the pushes can close them; those the pushes carry further still
+    // are caught by the next round.
+    const double reach = target + 4 * overlap;
+    std::vector<ContactRow> rows;
+    for (const auto& c : bem::close_pairs(p, reach)) {
+      const complex d = centre(p.particles[c.l]) - centre(p.particles[c.k]);
+      const complex n = d / std::abs(d);
+      rows.push_back({.k = c.k, .l = c.l, .n = {n.real(), n.imag()}, .a = c.gap - target});
+    }
+    for (std::size_t k = 0; k < M && p.domain == bem::Domain::box; ++k) {
+      const auto w = walls(p, p.particles[k]);
+      for (int i = 0; i < 4; ++i)
+        if (w[i].gap < reach)
+          rows.push_back({.k = k, .n = {w[i].n.real(), w[i].n.imag()}, .a = w[i].gap - target});
+    }
+    std::vector<Vec2> u(M, {0, 0});
+    project_on_contacts(rows, u, slack);
+    for (std::size_t k = 0; k < M; ++k) {
+      p.particles[k].x += u[k][0], p.particles[k].y += u[k][1];
+      total[k][0] += u[k][0], total[k][1] += u[k][1];
+    }
   }
+  double moved = 0;
+  for (const auto& t : total) moved = std::max(moved, std::hypot(t[0], t[1]));
   return moved;
 }
 

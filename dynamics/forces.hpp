@@ -39,13 +39,14 @@ struct Contacts {
 Contacts find_contacts(const bem::Problem& p, double gap_min, double contact, double h,
                        std::span<const Vec2> v);
 
-/// Hard-sphere rule on velocities: for every contact the approaching normal component of
-/// the relative velocity is removed (Gauss-Seidel sweeps until none approaches), so
-/// particles in contact slide but do not close in (SPEC §4.3). Normals are taken at p.
+/// Hard-sphere rule on velocities: the nearest velocities (contact_projection.hpp) at
+/// which no contact closes in faster than it may, so particles in contact slide but do not
+/// close in (SPEC §4.3). Normals are taken at p.
 void project_velocities(const bem::Problem& p, const Contacts& contacts, std::span<Vec2> velocity);
 
-/// Hard-sphere rule on positions: pushes pairs (symmetrically) and particles off walls
-/// until every gap is at least gap_min; returns the largest displacement applied.
+/// Hard-sphere rule on positions: the nearest displacement (contact_projection.hpp) that
+/// puts every gap at gap_min or above, a few rounds for the gaps' curvature; returns the
+/// largest displacement of a particle. The caller checks min_gap() afterwards.
 double project_positions(bem::Problem& p, double gap_min);
 
 /// Clusters of particles whose gaps are below `bond`: id per particle, and per-bond

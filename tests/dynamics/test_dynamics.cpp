@@ -87,11 +87,13 @@ TEST_CASE("random configurations: no gap below gap_min, no collapsing steps") {
 }
 
 TEST_CASE("the integrator is third order (fixed steps, smooth 3-particle case)") {
+  // Far enough apart that no contact forms before t_end: a contact would make the
+  // right-hand side only piecewise smooth.
   bem::Problem p{.domain = bem::Domain::free_space,
                  .H0 = 1,
                  .particles = {{.x = 0, .y = 0, .radius = 1, .mu_r = 50},
-                               {.x = 1.5, .y = 2.6, .radius = 1, .mu_r = 50},
-                               {.x = -2.8, .y = 1.1, .radius = 1, .mu_r = 50}}};
+                               {.x = 2.25, .y = 3.9, .radius = 1, .mu_r = 50},
+                               {.x = -4.2, .y = 1.65, .radius = 1, .mu_r = 50}}};
   auto final_positions = [&](double h) {
     Simulation s(p, {.accuracy = 1e-10, .threads = 2},
                  {.t_end = 1.6, .tolerance = 1e9, .dt_max = h, .dt_initial = h});

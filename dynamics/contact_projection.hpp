@@ -1,0 +1,41 @@
+#pragma once
+// The nearest motion that violates no contact: the quadratic programme behind the
+// hard-sphere rule (SPEC §4.3), for velocities and for position corrections alike,
+//
+//   minimise 1/2 sum_k |u_k - u0_k|^2  subject to  n_i . (u_l - u_k) + a_i >= 0
+//
+// for every contact row i: a pair of particles k, l with the unit normal n_i from k to
+// l, or a particle k and a wall (u_l = 0, n_i the wall's outward normal). For
+// velocities a_i is the approach speed a contact is allowed; for positions it is the
+// gap above gap_min, and u the displacement.
+//
+// Gauss-Seidel on the multipliers (Hildreth's method) alone converges slowly through
+// long, jammed clusters: 200 sweeps left a 16-particle cluster of the seed's 5 % case
+// approaching, and that run's steps fell to 1e-6 tau. So the sweeps are followed by
+// Newton steps on the active set, where the multipliers solve
+// (J_A J_A^T) lambda_A = -(J_A u0 + a_A) exactly (sparse LDL^T): rows whose multiplier
+// comes out negative leave the set, violated rows join it.
+#include <cstddef>
+#include <limits>
+#include <mrfluid/bem/solver.hpp>
+#include <span>
+
+namespace mrf::dynamics {
+
+struct ContactRow {
+  static constexpr std::size_t wall = std::numeric_limits<std::size_t>::max();
+  std::size_t k = 0, l = wall;  ///< particles; l = wall for a wall contact
+  bem::Vec2 n{0, 0};            ///< unit normal from k towards l (or into the wall)
+  double a = 0;                 ///< allowed approach (speed, or distance)
+};
+
+/// Replaces u by the solution of the programme above, u0 being u on entry, every row
+/// holding to within `tolerance` (0: 1e-12 of the largest |u0| or |a|). On the degenerate
+/// programmes of jammed clusters it may stop at a feasible u a little off the nearest.
+/// Returns the largest violation left, max_i -(n_i . (u_l - u_k) + a_i); above the
+/// tolerance, the rows admit no solution to round-off (the caller rejects what it was
+/// for).
+double project_on_contacts(std::span<const ContactRow> rows, std::span<bem::Vec2> u,
+                           double tolerance = 0);
+
+}  // namespace mrf::dynamics

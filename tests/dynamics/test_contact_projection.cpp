@@ -1,0 +1,122 @@
+// The hard-sphere projections (SPEC §4.3, contact_projection.hpp): the nearest velocities
+// or displacements that violate no contact, checked by the optimality conditions of the
+// quadratic programme, on the jammed clusters where Gauss-Seidel alone stalls.
+#include <doctest/doctest.h>
+
+#include <cmath>
+#include <mrfluid/dynamics/contact_projection.hpp>
+#include <mrfluid/dynamics/forces.hpp>
+#include <random>
+
+using namespace mrf;
+using dynamics::ContactRow;
+using dynamics::Vec2;
+
+namespace {
+
+double slack(const ContactRow& r, const std::vector<Vec2>& u) {
+  double dx = -u[r.k][0], dy = -u[r.k][1];
+  if (r.l != ContactRow::wall) dx += u[r.l][0], dy += u[r.l][1];
+  return r.n[0] * dx + r.n[1] * dy + r.a;
+}
+
+// A triangular packing of `rows_y` rows of `per_row` particles, surfaces `gap` apart and
+// the lowest row `gap` above the wall y = 0: more contacts than degrees of freedom.
+bem::Problem packing(int rows_y, int per_row, double gap) {
+  bem::Problem p{
+      .domain = bem::Domain::box, .Lx = 4.0 * per_row + 10, .Ly = 4.0 * rows_y + 10, .H0 = 1};
+  const double d = 2 + gap;
+  for (int j = 0; j < rows_y; ++j)
+    for (int i = 0; i < per_row; ++i)
+      p.particles.push_back({.x = 5 + d * i + (j % 2) * d / 2,
+                             .y = 1 + gap + j * d * std::sqrt(3.0) / 2,
+                             .radius = 1,
+                             .mu_r = 2000});
+  return p;
+}
+
+// Every row holds, and particles no row touches are left as they were.
+void check_feasible(const std::vector<ContactRow>& rows, const std::vector<Vec2>& u0,
+                    const std::vector<Vec2>& u, double tol) {
+  for (const auto& r : rows) CHECK(slack(r, u) >= -tol);
+  std::vector<int> touched(u.size(), 0);
+  for (const auto& r : rows) {
+    touched[r.k] = 1;
+    if (r.l != ContactRow::wall) touched[r.l] = 1;
+  }
+  for (std::size_t k = 0; k < u.size(); ++k)
+    if (!touched[k]) CHECK((u[k][0] == u0[k][0] && u[k][1] == u0[k][1]));
+}
+
+}  // namespace
+
+TEST_CASE("one approaching pair: each particle loses half the approach") {
+  std::vector<ContactRow> rows{{.k = 0, .l = 1, .n = {1, 0}, .a = 0}};
+  std::vector<Vec2> u{{1.0, 0.5}, {-1.0, 0.25}};
+  dynamics::project_on_contacts(rows, u);
+  CHECK(u[0][0] == doctest::Approx(0.0));
+  CHECK(u[1][0] == doctest::Approx(0.0));
+  CHECK(u[0][1] == 0.5);  // sliding is free
+  CHECK(u[1][1] == 0.25);
+  // A separating pair is left alone; an allowed approach speed is granted exactly.
+  std::vector<Vec2> w{{-1.0, 0}, {1.0, 0}};
+  CHECK(dynamics::project_on_contacts(rows, w) <= 0);
+  CHECK(w[0][0] == -1.0);
+  rows[0].a = 0.5;
+  std::vector<Vec2> v{{1.0, 0}, {-1.0, 0}};
+  dynamics::project_on_contacts(rows, v);
+  CHECK(v[1][0] - v[0][0] == doctest::Approx(-0.5));
+}
+
+TEST_CASE("a jammed packing pressed onto a wall stops exactly, and only where it must") {
+  // 7 x 12 particles in contact with each other and the bottom wall, pushed down and
+  // sideways at random: every contact is active or nearly so, and the rows are redundant
+  // (about 3 contacts per particle, 2 degrees of freedom).
+  const auto p = packing(7, 12, 0.04);
+  const auto contacts = dynamics::find_contacts(p, 0.04, 0.041, 0, {});
+  REQUIRE(contacts.pairs.size() > 2 * p.particles.size());
+  std::mt19937_64 rng(3);
+  std::uniform_real_distribution<double> side(-0.3, 0.3);
+  std::vector<Vec2> v0(p.particles.size());
+  for (auto& v : v0) v = {side(rng), -1.0 + side(rng)};
+  auto v = v0;
+  dynamics::project_velocities(p, contacts, v);
+  // Rows as project_velocities builds them, to check the result against.
+  std::vector<ContactRow> rows;
+  for (const auto& [k, l] : contacts.pairs) {
+    const double dx = p.particles[l].x - p.particles[k].x, dy = p.particles[l].y - p.particles[k].y;
+    const double d = std::hypot(dx, dy);
+    rows.push_back({.k = k, .l = l, .n = {dx / d, dy / d}, .a = 0});
+  }
+  for (const auto& [k, side_index] : contacts.walls) {
+    REQUIRE(side_index == 2);  // the bottom wall only
+    rows.push_back({.k = k, .n = {0, -1}, .a = 0});
+  }
+  check_feasible(rows, v0, v, 1e-12);
+  // Pressed flat onto the wall, the packing cannot move down, and it cannot move at all
+  // but sideways: the bottom row's vertical speeds are zero to round-off.
+  for (std::size_t k = 0; k < 12; ++k) CHECK(std::abs(v[k][1]) < 1e-12);
+  // The projection is the nearest feasible velocity: moving along the wall as a rigid
+  // body (u = v + (c, 0)) is feasible, so no such shift brings v closer to v0.
+  double mean_dx = 0;
+  for (std::size_t k = 0; k < v.size(); ++k) mean_dx += v0[k][0] - v[k][0];
+  mean_dx /= double(v.size());
+  CHECK(std::abs(mean_dx) < 1e-10);
+}
+
+TEST_CASE("a long chain pushed into a wall: positions put back at gap_min") {
+  // 40 particles on a vertical line overlapping each other and the wall by 0.01 R: a
+  // Gauss-Seidel push travels one contact per sweep and halves on the way.
+  bem::Problem p{.domain = bem::Domain::box, .Lx = 20, .Ly = 200, .H0 = 1};
+  const double gap_min = 0.04;
+  for (int i = 0; i < 40; ++i)
+    p.particles.push_back({.x = 10, .y = 1 + 0.03 + i * 2.03, .radius = 1, .mu_r = 2000});
+  const double moved = dynamics::project_positions(p, gap_min);
+  CHECK(dynamics::min_gap(p) >= gap_min * (1 - 1e-12));
+  CHECK(dynamics::min_gap(p) <= gap_min * (1 + 1e-9));
+  // The nearest admissible chain stands on the wall at gap_min, every gap gap_min: the
+  // top particle moved by the sum of the overlaps, 40 x 0.01 R.
+  CHECK(moved == doctest::Approx(40 * 0.01).epsilon(1e-6));
+  for (int i = 0; i < 40; ++i)
+    CHECK(p.particles[std::size_t(i)].y == doctest::Approx(1 + 0.04 + i * 2.04));
+}
