@@ -23,6 +23,8 @@ void each_counter(W& w, F&& f) {
   f("rejected.error", w.rejected_error);
   f("rejected.inadmissible_stage", w.rejected_inadmissible);
   f("rejected.overshoot", w.rejected_overshoot);
+  f("preconditioner_blocks.factored", w.clusters_factored);
+  f("preconditioner_blocks.reused", w.clusters_reused);
 }
 
 }  // namespace

@@ -24,13 +24,15 @@ namespace {
 nlohmann::json work_json(const dynamics::Simulation::Work& w) {
   nlohmann::json seconds = solve_times_json(w.solve);
   seconds["repulsion_and_projection"] = w.repulsion_and_projection;
-  return {{"solves", w.solves},
-          {"gmres_iterations", w.gmres_iterations},
-          {"rejected_by_cause",
-           {{"error", w.rejected_error},
-            {"inadmissible_stage", w.rejected_inadmissible},
-            {"overshoot", w.rejected_overshoot}}},
-          {"seconds", seconds}};
+  return {
+      {"solves", w.solves},
+      {"gmres_iterations", w.gmres_iterations},
+      {"rejected_by_cause",
+       {{"error", w.rejected_error},
+        {"inadmissible_stage", w.rejected_inadmissible},
+        {"overshoot", w.rejected_overshoot}}},
+      {"preconditioner_blocks", {{"factored", w.clusters_factored}, {"reused", w.clusters_reused}}},
+      {"seconds", seconds}};
 }
 
 // The fits never fail the run: whatever goes wrong is recorded in their place.

@@ -3,6 +3,7 @@
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
+#include <memory>
 #include <mrfluid/bem/preconditioner.hpp>
 #include <numbers>
 #include <numeric>
@@ -14,43 +15,65 @@ struct ClusterPreconditioner::Impl {
     std::vector<std::size_t> members;   // particles, ascending
     std::vector<std::size_t> offset;    // first block row of each member
     std::vector<std::size_t> unknowns;  // rows / columns of the operator, ascending
-    Eigen::PartialPivLU<Eigen::MatrixXd> lu;
+    std::vector<double> x, y;           // member centres when factored
+    std::shared_ptr<const Eigen::PartialPivLU<Eigen::MatrixXd>> lu;
   };
   std::vector<Block> blocks;
-  std::size_t largest = 0, covered = 0;
+  std::size_t largest = 0, covered = 0, reused = 0;
 };
 
 namespace {
 
-// Union-find that never lets a set grow past `cap`.
+// Union-find that never lets a set grow past `cap` particles or `cap_unknowns` unknowns.
 struct Clusters {
-  std::vector<std::size_t> parent, size;
-  explicit Clusters(std::size_t n) : parent(n), size(n, 1) {
+  std::vector<std::size_t> parent, size, unknowns;
+  explicit Clusters(std::vector<std::size_t> weights)
+      : parent(weights.size()), size(weights.size(), 1), unknowns(std::move(weights)) {
     std::iota(parent.begin(), parent.end(), std::size_t{0});
   }
   std::size_t find(std::size_t i) {
     while (parent[i] != i) i = parent[i] = parent[parent[i]];
     return i;
   }
-  void join(std::size_t a, std::size_t b, std::size_t cap) {
+  void join(std::size_t a, std::size_t b, std::size_t cap, std::size_t cap_unknowns) {
     a = find(a), b = find(b);
-    if (a == b || size[a] + size[b] > cap) return;
+    if (a == b || size[a] + size[b] > cap || unknowns[a] + unknowns[b] > cap_unknowns) return;
     if (size[a] < size[b]) std::swap(a, b);
-    parent[b] = a, size[a] += size[b];
+    parent[b] = a, size[a] += size[b], unknowns[a] += unknowns[b];
   }
 };
+
+// The factorisation of `old` serves `b` if they couple the same particles through the
+// same nodes and the cluster kept its shape to within `shift` radii.
+bool same_shape(const ClusterPreconditioner::Impl::Block& b,
+                const ClusterPreconditioner::Impl::Block& old, double shift) {
+  if (b.members != old.members || b.offset != old.offset ||
+      b.unknowns.size() != old.unknowns.size())
+    return false;
+  for (std::size_t m = 1; m < b.members.size(); ++m) {
+    const double dx = (b.x[m] - b.x[0]) - (old.x[m] - old.x[0]);
+    const double dy = (b.y[m] - b.y[0]) - (old.y[m] - old.y[0]);
+    if (std::hypot(dx, dy) > shift) return false;
+  }
+  return true;
+}
 
 }  // namespace
 
 ClusterPreconditioner::ClusterPreconditioner(const Problem& problem, const BoundaryMesh& mesh,
-                                             const NearMatrix& A, ClusterOptions options)
+                                             const NearMatrix& A, ClusterOptions options,
+                                             const ClusterPreconditioner* previous)
     : impl_(std::make_unique<Impl>()) {
   const std::size_t M = problem.particles.size();
   auto pairs = close_pairs(problem, options.gap);
   std::stable_sort(pairs.begin(), pairs.end(),
                    [](const ClosePair& a, const ClosePair& b) { return a.gap < b.gap; });
-  Clusters sets(M);
-  for (const auto& p : pairs) sets.join(p.k, p.l, std::size_t(std::max(1, options.max_particles)));
+  std::vector<std::size_t> nodes(M);
+  for (std::size_t k = 0; k < M; ++k)
+    nodes[k] = mesh.particle_begin[k + 1] - mesh.particle_begin[k];
+  Clusters sets(std::move(nodes));
+  for (const auto& p : pairs)
+    sets.join(p.k, p.l, std::size_t(std::max(1, options.max_particles)), options.max_unknowns);
   std::vector<std::vector<std::size_t>> members(M);
   for (std::size_t k = 0; k < M; ++k) members[sets.find(k)].push_back(k);
   for (auto& m : members) {
@@ -58,6 +81,7 @@ ClusterPreconditioner::ClusterPreconditioner(const Problem& problem, const Bound
     Impl::Block b;
     b.members = m;
     for (auto k : m) {
+      b.x.push_back(problem.particles[k].x), b.y.push_back(problem.particles[k].y);
       b.offset.push_back(b.unknowns.size());
       for (auto t = mesh.particle_begin[k]; t < mesh.particle_begin[k + 1]; ++t)
         b.unknowns.push_back(t);
@@ -72,9 +96,19 @@ ClusterPreconditioner::ClusterPreconditioner(const Problem& problem, const Bound
   // which gives its mean mode the eigenvalue 1 - lambda (1e-3 at mu_r = 2000); inverting
   // that would blow residual-sized means up a thousandfold, and a mean is a net charge
   // the applied field pulls on. Left out, the mean mode keeps eigenvalue ~1 here.
+  // Blocks of `previous` by their first member, which identifies a cluster.
+  std::vector<const Impl::Block*> old_of(previous ? M : 0, nullptr);
+  if (previous)
+    for (const auto& b : previous->impl_->blocks)
+      if (b.members.front() < M) old_of[b.members.front()] = &b;
+  for (auto& b : impl_->blocks)
+    if (const Impl::Block* old = previous ? old_of[b.members.front()] : nullptr;
+        old && same_shape(b, *old, options.reuse_shift))
+      b.lu = old->lu, ++impl_->reused;
   constexpr double inv_2pi = 0.5 / std::numbers::pi;
   tbb::parallel_for(std::size_t{0}, impl_->blocks.size(), [&](std::size_t bi) {
     auto& b = impl_->blocks[bi];
+    if (b.lu) return;
     const std::size_t n = b.unknowns.size();
     // Block column of operator column c, or n if c lies outside the cluster.
     auto local = [&](std::size_t c) {
@@ -100,7 +134,7 @@ ClusterPreconditioner::ClusterPreconditioner(const Problem& problem, const Bound
       K.row(i) *= -2 * mesh.contrast[t];
       K(i, i) += 1;
     }
-    b.lu.compute(K);
+    b.lu = std::make_shared<const Eigen::PartialPivLU<Eigen::MatrixXd>>(K);
   });
 }
 
@@ -114,7 +148,7 @@ void ClusterPreconditioner::apply(std::span<const double> in, std::span<double> 
     const auto& b = impl_->blocks[bi];
     Eigen::VectorXd x(b.unknowns.size());
     for (std::size_t i = 0; i < b.unknowns.size(); ++i) x[i] = in[b.unknowns[i]];
-    const Eigen::VectorXd y = b.lu.solve(x);
+    const Eigen::VectorXd y = b.lu->solve(x);
     for (std::size_t i = 0; i < b.unknowns.size(); ++i) out[b.unknowns[i]] = y[i];
   });
 }
@@ -127,6 +161,9 @@ std::size_t ClusterPreconditioner::largest_cluster() const {
 }
 std::size_t ClusterPreconditioner::unknowns_covered() const {
   return impl_->covered;
+}
+std::size_t ClusterPreconditioner::reused() const {
+  return impl_->reused;
 }
 
 }  // namespace mrf::bem

@@ -44,7 +44,7 @@ struct Solver::Impl {
   std::unique_ptr<FmmEvaluator> fmm;
   NearLists near;
   NearMatrix near_matrix;
-  std::unique_ptr<ClusterPreconditioner> preconditioner;
+  std::shared_ptr<const ClusterPreconditioner> preconditioner;
   double eps_fmm = 1e-8, eps_near = 1e-10, tolerance = 1e-7;
   std::vector<double> density;
   // Workspace of one FMM evaluation.
@@ -171,9 +171,14 @@ Solver::Solver(const Problem& problem, SolverOptions options) : impl_(std::make_
     m.setup.near_field = seconds_since(t0);
     t0 = clock::now();
     if (options.cluster_gap > 0 && m.mesh.particle_nodes)
-      m.preconditioner = std::make_unique<ClusterPreconditioner>(
+      m.preconditioner = std::make_shared<const ClusterPreconditioner>(
           problem, m.mesh, m.near_matrix,
-          ClusterOptions{.gap = options.cluster_gap, .max_particles = options.cluster_size});
+          ClusterOptions{.gap = options.cluster_gap,
+                         .max_particles = options.cluster_size,
+                         .max_unknowns = options.cluster_unknowns,
+                         .reuse_shift = options.cluster_reuse_shift},
+          options.cluster_reuse_shift >= 0 ? options.reuse_preconditioner.get() : nullptr);
+    m.options.reuse_preconditioner = nullptr;  // lent for the factorisations only
     m.setup.preconditioner = seconds_since(t0);
   });
 }
@@ -193,6 +198,7 @@ SolveResult Solver::solve(std::span<const double> warm_start) {
   if (m.preconditioner) {
     r.clusters = m.preconditioner->clusters();
     r.largest_cluster = m.preconditioner->largest_cluster();
+    r.reused_clusters = m.preconditioner->reused();
   }
   r.times = m.setup;
   m.scheduler->execute([&] {
@@ -447,6 +453,9 @@ const Problem& Solver::problem() const {
 }
 const SolverOptions& Solver::options() const {
   return impl_->options;
+}
+std::shared_ptr<const ClusterPreconditioner> Solver::preconditioner() const {
+  return impl_->preconditioner;
 }
 
 SolveResult solve(const Problem& problem, SolverOptions options) {

@@ -21,6 +21,8 @@
 
 namespace mrf::bem {
 
+class ClusterPreconditioner;
+
 enum class Discretization {
   /// High order: trapezoidal (Fourier) nodes on each circle, resolution per particle
   /// from its gap; 16-point Gauss-Legendre panels on the walls, graded at the corners.
@@ -48,6 +50,16 @@ struct SolverOptions {
   /// `cluster_size` particles each); cluster_gap = 0 turns it off.
   double cluster_gap = 0.25;
   int cluster_size = 8;
+  /// ... and at most this many unknowns per cluster (preconditioner.hpp): pairs at the
+  /// resolutions of 4 % gaps.
+  std::size_t cluster_unknowns = 256;
+  /// The preconditioner of a nearby configuration (Solver::preconditioner()): clusters
+  /// that kept their particles, nodes and shape keep its factorisation
+  /// (preconditioner.hpp). The solution does not depend on it, only the iterations.
+  std::shared_ptr<const ClusterPreconditioner> reuse_preconditioner = nullptr;
+  /// How far (radii) a cluster's members may have moved relative to each other for its
+  /// block to be reused; negative: never reuse.
+  double cluster_reuse_shift = 0.05;
   /// Move each particle's mean mode (eigenvalue 1 - lambda) to 1 by a rank-one
   /// completion that leaves zero-mean densities, the solution's, unchanged (solver.cpp);
   /// off only to measure what it saves.
@@ -94,6 +106,7 @@ struct SolveResult {
   std::vector<int> nodes_per_particle;
   std::size_t clusters = 0;         ///< preconditioner blocks (two particles or more)
   std::size_t largest_cluster = 0;  ///< particles in the largest block
+  std::size_t reused_clusters = 0;  ///< blocks factored for reuse_preconditioner, not anew
   /// A priori estimate of the relative discretization error of the forces (fourier:
   /// from the decay rate of the densities set by each particle's gap).
   double error_estimate = 0;
@@ -139,6 +152,8 @@ class Solver {
 
   const Problem& problem() const;
   const SolverOptions& options() const;
+  /// The cluster preconditioner (null when off), to lend to the next solve.
+  std::shared_ptr<const ClusterPreconditioner> preconditioner() const;
 
   struct Impl;
 

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <limits>
 #include <mrfluid/bem/discretization.hpp>
+#include <mrfluid/bem/preconditioner.hpp>
 #include <mrfluid/dynamics/forces.hpp>
 #include <mrfluid/dynamics/simulation.hpp>
 #include <stdexcept>
@@ -21,6 +22,7 @@ struct Evaluation {
   bem::SolveResult solve;
   std::vector<double> densities;  // on this configuration's nodes (checkpoints)
   bem::DensityField field;        // the same, to warm-start solves on other nodes
+  std::shared_ptr<const bem::ClusterPreconditioner> preconditioner;  // to lend
   double U_rep = 0;
 };
 
@@ -70,7 +72,10 @@ struct Simulation::Impl {
 
   // The right-hand side at `p`, GMRES started from the solution `from` (of a nearby
   // configuration). Inner stages (`accepted_candidate` false) skip the cross-check
-  // formulas: only the end of a step reports mu_eff_flux and the stress forces.
+  // formulas: only the end of a step reports mu_eff_flux and the stress forces. They
+  // also keep the preconditioner blocks of the step's start where its clusters kept
+  // their shape; a step's end factors its own, so that the next step's stages reuse the
+  // same factorisations whether or not the run was resumed at that step.
   Evaluation evaluate(const bem::Problem& p, const Evaluation& from,
                       bool accepted_candidate) const {
     Evaluation e;
@@ -78,10 +83,14 @@ struct Simulation::Impl {
     try {
       bem::SolverOptions o = solver;
       o.cross_checks = accepted_candidate && solver.cross_checks;
+      if (!accepted_candidate) o.reuse_preconditioner = current.preconditioner;
       bem::Solver s(p, o);
       e.solve = s.solve(from.field);
       e.densities.assign(s.densities().begin(), s.densities().end());
       e.field = s.density_field();
+      e.preconditioner = s.preconditioner();
+      work.clusters_reused += long(e.solve.reused_clusters);
+      work.clusters_factored += long(e.solve.clusters - e.solve.reused_clusters);
       const auto& st = e.solve.times;
       work.solve.discretize += st.discretize, work.solve.fmm_setup += st.fmm_setup;
       work.solve.near_field += st.near_field, work.solve.preconditioner += st.preconditioner;

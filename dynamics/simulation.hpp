@@ -84,6 +84,8 @@ class Simulation {
     /// Rejected attempts by cause: the error estimate above the tolerance; a stage that
     /// put a particle through another or a wall; a step that overshot gap_min too far.
     long rejected_error = 0, rejected_inadmissible = 0, rejected_overshoot = 0;
+    /// Preconditioner blocks factored, and those reused from the step's start.
+    long clusters_factored = 0, clusters_reused = 0;
   };
   const Work& work() const;
 

@@ -137,7 +137,12 @@ TEST_CASE("cluster preconditioner: a chain within one block converges at once, s
   for (int i = 0; i < 8; ++i)
     p.particles.push_back({.x = 0.013 * i, .y = i * 2.04, .radius = 1, .mu_r = 2000});
   const auto plain = Solver(p, {.accuracy = 1e-8, .cluster_gap = 0, .threads = 2}).solve();
-  const auto pre = Solver(p, {.accuracy = 1e-8, .threads = 2}).solve();
+  // Eight particles at this accuracy have more unknowns than the default cap.
+  const auto pre = Solver(p, {.accuracy = 1e-8, .cluster_unknowns = 1 << 20, .threads = 2}).solve();
+  const auto capped = Solver(p, {.accuracy = 1e-8, .threads = 2}).solve();
+  CHECK(capped.clusters >= 2);
+  CHECK(capped.largest_cluster < 8);
+  CHECK(capped.gmres_iterations < plain.gmres_iterations);
   CHECK(pre.clusters == 1);
   CHECK(pre.largest_cluster == 8);
   CHECK(plain.clusters == 0);
@@ -146,6 +151,39 @@ TEST_CASE("cluster preconditioner: a chain within one block converges at once, s
   double fmax = 0;
   for (const auto& f : plain.forces) fmax = std::max(fmax, std::hypot(f[0], f[1]));
   for (std::size_t k = 0; k < p.particles.size(); ++k)
-    for (int c = 0; c < 2; ++c)
+    for (int c = 0; c < 2; ++c) {
       CHECK(std::abs(pre.forces[k][c] - plain.forces[k][c]) < 1e-8 * fmax);
+      CHECK(std::abs(capped.forces[k][c] - plain.forces[k][c]) < 1e-8 * fmax);
+    }
+}
+
+TEST_CASE("cluster preconditioner: blocks of a cluster that kept its shape are reused") {
+  Problem p{.domain = Domain::free_space, .H0 = 1};
+  for (int i = 0; i < 4; ++i)
+    p.particles.push_back({.x = 0.013 * i, .y = i * 2.04, .radius = 1, .mu_r = 2000});
+  p.particles.push_back({.x = 10, .y = 0, .radius = 1, .mu_r = 2000});
+  p.particles.push_back({.x = 10.3, .y = 2.05, .radius = 1, .mu_r = 2000});
+  const SolverOptions opt{.accuracy = 1e-8, .cluster_unknowns = 1 << 20, .threads = 2};
+  Solver first(p, opt);
+  const auto r0 = first.solve();
+  REQUIRE(r0.clusters == 2);
+  // The chain translated as a whole, the pair sheared by more than reuse_shift.
+  Problem q = p;
+  for (int i = 0; i < 4; ++i) q.particles[i].x += 0.3, q.particles[i].y -= 0.2;
+  q.particles[5].x += 0.1;
+  SolverOptions lend = opt;
+  lend.reuse_preconditioner = first.preconditioner();
+  const auto reused = Solver(q, lend).solve();
+  const auto fresh = Solver(q, opt).solve();
+  CHECK(reused.reused_clusters == 1);
+  CHECK(fresh.reused_clusters == 0);
+  // The chain's block is the same matrix up to round-off: the iterations do not change.
+  CHECK(reused.gmres_iterations == fresh.gmres_iterations);
+  lend.cluster_reuse_shift = -1;
+  CHECK(Solver(q, lend).solve().reused_clusters == 0);
+  double fmax = 0;
+  for (const auto& f : fresh.forces) fmax = std::max(fmax, std::hypot(f[0], f[1]));
+  for (std::size_t k = 0; k < q.particles.size(); ++k)
+    for (int c = 0; c < 2; ++c)
+      CHECK(std::abs(reused.forces[k][c] - fresh.forces[k][c]) < 1e-8 * fmax);
 }
