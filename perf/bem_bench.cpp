@@ -11,6 +11,7 @@
 #include <iostream>
 #include <mrfluid/bem/solver.hpp>
 #include <mrfluid/engine/fmm_evaluator.hpp>
+#include <mrfluid/io/positions_file.hpp>
 #include <nlohmann/json.hpp>
 #include <random>
 
@@ -54,7 +55,9 @@ int main(int argc, char** argv) {
   unsigned seed = 1;
   double tolerance = 0, cluster_gap = 0.25;
   bool reference = false, no_mean_completion = false;
-  std::string disc = "fourier";
+  std::string disc = "fourier", positions;
+  int cluster_size = 8;
+  std::size_t cluster_unknowns = 256;
   app.add_option("--count", count, "particles");
   app.add_option("--accuracy", accuracy, "target force accuracy");
   app.add_option("--threads", threads, "worker threads");
@@ -64,6 +67,12 @@ int main(int argc, char** argv) {
   app.add_option("--seed", seed, "placement seed");
   app.add_option("--discretization", disc, "fourier | panel");
   app.add_option("--cluster-gap", cluster_gap, "preconditioner clusters (0: none)");
+  app.add_option("--cluster-size", cluster_size, "largest preconditioner cluster, particles");
+  app.add_option("--cluster-unknowns", cluster_unknowns,
+                 "largest preconditioner cluster, unknowns");
+  app.add_option("--positions", positions,
+                 "centres in R (x,y per line) in the seed's box instead of a random placement, "
+                 "e.g. a clustered state from a run");
   app.add_option("--tolerance", tolerance, "GMRES tolerance (0: the solver's default)");
   app.add_flag("--no-mean-completion", no_mean_completion,
                "solve without the mean-mode completion (to measure what it saves)");
@@ -71,7 +80,12 @@ int main(int argc, char** argv) {
                "also solve at accuracy/1000 (fourier) and report the force error against it");
   CLI11_PARSE(app, argc, argv);
 
-  const auto problem = random_box(count, gap, seed, mu_r);
+  auto problem = random_box(positions.empty() ? count : 0, gap, seed, mu_r);
+  if (!positions.empty()) {
+    for (const auto& c : mrf::io::read_positions(positions))
+      problem.particles.push_back({.x = c[0], .y = c[1], .radius = 1, .mu_r = mu_r});
+    count = int(problem.particles.size());
+  }
   const auto sched = std::make_shared<mrf::engine::Scheduler>(threads);
   std::vector<double> setup, solve, fmm_eval;
   mrf::bem::SolveResult last;
@@ -81,6 +95,8 @@ int main(int argc, char** argv) {
                                       .accuracy = accuracy,
                                       .tolerance = tolerance,
                                       .cluster_gap = cluster_gap,
+                                      .cluster_size = cluster_size,
+                                      .cluster_unknowns = cluster_unknowns,
                                       .mean_completion = !no_mean_completion,
                                       .scheduler = sched});
     setup.push_back(since(t0));
@@ -112,6 +128,9 @@ int main(int argc, char** argv) {
       {"nodes_per_particle_max", nmax},
       {"gmres_iterations", last.gmres_iterations},
       {"cluster_gap", cluster_gap},
+      {"cluster_size", cluster_size},
+      {"cluster_unknowns", cluster_unknowns},
+      {"positions", positions},
       {"mean_completion", !no_mean_completion},
       {"clusters", last.clusters},
       {"largest_cluster", last.largest_cluster},

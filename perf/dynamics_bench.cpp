@@ -8,6 +8,8 @@
 #include <chrono>
 #include <iostream>
 #include <mrfluid/dynamics/simulation.hpp>
+#include <mrfluid/io/checkpoint.hpp>
+#include <mrfluid/io/positions_file.hpp>
 #include <nlohmann/json.hpp>
 
 int main(int argc, char** argv) {
@@ -17,6 +19,10 @@ int main(int argc, char** argv) {
   double t_end = 0.5, accuracy = 1e-3, tolerance = 1e-2;
   unsigned long seed = 1;
   bool trace = false;
+  int cluster_size = 8;
+  std::size_t cluster_unknowns = 256;
+  double reuse_shift = 0.05, cluster_gap = 0.25;
+  std::string positions, save_state, restore_state;
   app.add_option("--count", count, "particles (seed: 170, 341, 511, 682, 1024)");
   app.add_option("--t-end", t_end, "simulated time, tau (0.09 s is 142 tau at Re = 1e-3)");
   app.add_option("--max-steps", max_steps, "stop after this many accepted steps");
@@ -25,14 +31,51 @@ int main(int argc, char** argv) {
   app.add_option("--tolerance", tolerance, "local error per step, R");
   app.add_option("--seed", seed, "placement seed");
   app.add_flag("--trace", trace, "one line per accepted step on stderr (t, dt, rejected, GMRES)");
+  app.add_option("--cluster-gap", cluster_gap, "preconditioner clusters (0: none)");
+  app.add_option("--cluster-size", cluster_size, "preconditioner: largest cluster, particles");
+  app.add_option("--cluster-unknowns", cluster_unknowns,
+                 "preconditioner: largest cluster, unknowns");
+  app.add_option("--reuse-shift", reuse_shift,
+                 "preconditioner: reuse a block of the step's start up to this shape change, R "
+                 "(negative: never)");
+  app.add_option("--positions", positions,
+                 "start from these centres (x,y in R per line), e.g. a clustered state, "
+                 "instead of a random placement");
+  app.add_option("--save-state", save_state,
+                 "write the integrator's state to this checkpoint file after every accepted "
+                 "step (to replay a step that went wrong)");
+  app.add_option("--restore", restore_state,
+                 "continue from a state --save-state wrote (same --count, --seed and options)");
   CLI11_PARSE(app, argc, argv);
 
   mrf::bem::Problem p{.domain = mrf::bem::Domain::box, .Lx = 158, .Ly = 66.67, .H0 = 1};
-  p.particles = mrf::dynamics::random_placement(p.Lx, p.Ly, count, 1, 2000, 0.04, seed);
+  if (positions.empty())
+    p.particles = mrf::dynamics::random_placement(p.Lx, p.Ly, count, 1, 2000, 0.04, seed);
+  else
+    for (const auto& c : mrf::io::read_positions(positions))
+      p.particles.push_back({.x = c[0], .y = c[1], .radius = 1, .mu_r = 2000});
+  count = int(p.particles.size());
   const auto t0 = std::chrono::steady_clock::now();
-  mrf::dynamics::Simulation sim(p, {.accuracy = accuracy, .threads = threads},
+  mrf::dynamics::Simulation sim(p,
+                                {.accuracy = accuracy,
+                                 .cluster_gap = cluster_gap,
+                                 .cluster_size = cluster_size,
+                                 .cluster_unknowns = cluster_unknowns,
+                                 .cluster_reuse_shift = reuse_shift,
+                                 .threads = threads},
                                 {.t_end = t_end, .tolerance = tolerance, .max_steps = max_steps});
+  if (!restore_state.empty()) {
+    const auto c = mrf::io::read_checkpoint(restore_state);
+    sim.restore({c.t, c.dt, c.step, c.rejected, c.positions, c.densities, c.velocities});
+  }
   sim.run([&](const mrf::dynamics::Simulation& s, const mrf::dynamics::Observables& o) {
+    if (!save_state.empty()) {
+      const auto st = s.state();
+      mrf::io::Checkpoint c;
+      c.step = st.step, c.rejected = st.rejected, c.t = st.t, c.dt = st.dt, c.frames = 1;
+      c.positions = st.positions, c.densities = st.densities, c.velocities = st.velocities;
+      mrf::io::write_checkpoint(save_state, c);
+    }
     if (!trace) return;
     std::cerr << "step " << o.step << " t " << o.t << " dt " << o.dt << " rejected " << o.rejected
               << " (err " << s.work().rejected_error << " stage " << s.work().rejected_inadmissible
@@ -43,32 +86,39 @@ int main(int argc, char** argv) {
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   const auto& o = sim.observables();
   const auto& w = sim.work();
-  nlohmann::json j{{"count", count},
-                   {"threads", threads},
-                   {"accuracy", accuracy},
-                   {"tolerance", tolerance},
-                   {"t_reached", o.t},
-                   {"wall_seconds", wall},
-                   {"accepted", o.step},
-                   {"rejected", o.rejected},
-                   {"rejected_by_cause",
-                    {{"error", w.rejected_error},
-                     {"inadmissible_stage", w.rejected_inadmissible},
-                     {"overshoot", w.rejected_overshoot}}},
-                   {"solves", w.solves},
-                   {"gmres_iterations", w.gmres_iterations},
-                   {"seconds_per_step", wall / std::max(1L, o.step)},
-                   {"mu_eff", o.mu_eff},
-                   {"min_gap", o.min_gap},
-                   {"largest_cluster", o.largest_cluster},
-                   {"stage_seconds",
-                    {{"discretize", w.solve.discretize},
-                     {"fmm_setup", w.solve.fmm_setup},
-                     {"near_field", w.solve.near_field},
-                     {"preconditioner", w.solve.preconditioner},
-                     {"gmres_far_and_near", w.solve.matvec},
-                     {"gmres_overhead", w.solve.gmres - w.solve.matvec},
-                     {"forces_and_observables", w.solve.observables},
-                     {"repulsion_and_projection", w.repulsion_and_projection}}}};
+  nlohmann::json j{
+      {"count", count},
+      {"threads", threads},
+      {"accuracy", accuracy},
+      {"tolerance", tolerance},
+      {"cluster_gap", cluster_gap},
+      {"cluster_size", cluster_size},
+      {"cluster_unknowns", cluster_unknowns},
+      {"reuse_shift", reuse_shift},
+      {"positions", positions},
+      {"t_reached", o.t},
+      {"wall_seconds", wall},
+      {"accepted", o.step},
+      {"rejected", o.rejected},
+      {"rejected_by_cause",
+       {{"error", w.rejected_error},
+        {"inadmissible_stage", w.rejected_inadmissible},
+        {"overshoot", w.rejected_overshoot}}},
+      {"preconditioner_blocks", {{"factored", w.clusters_factored}, {"reused", w.clusters_reused}}},
+      {"solves", w.solves},
+      {"gmres_iterations", w.gmres_iterations},
+      {"seconds_per_step", wall / std::max(1L, o.step)},
+      {"mu_eff", o.mu_eff},
+      {"min_gap", o.min_gap},
+      {"largest_cluster", o.largest_cluster},
+      {"stage_seconds",
+       {{"discretize", w.solve.discretize},
+        {"fmm_setup", w.solve.fmm_setup},
+        {"near_field", w.solve.near_field},
+        {"preconditioner", w.solve.preconditioner},
+        {"gmres_far_and_near", w.solve.matvec},
+        {"gmres_overhead", w.solve.gmres - w.solve.matvec},
+        {"forces_and_observables", w.solve.observables},
+        {"repulsion_and_projection", w.repulsion_and_projection}}}};
   std::cout << j.dump() << std::endl;
 }
