@@ -233,6 +233,15 @@ SolveResult Solver::solve(const DensityField& warm_start) {
   return solve(resample(warm_start, m.mesh, m.problem));
 }
 
+SolveResult Solver::solve(const DensityField& warm_start, const DensityField& earlier, double c) {
+  if (earlier.empty() || c == 0) return solve(warm_start);
+  const auto& m = *impl_;
+  std::vector<double> guess = resample(warm_start, m.mesh, m.problem);
+  const std::vector<double> before = resample(earlier, m.mesh, m.problem);
+  for (std::size_t i = 0; i < guess.size(); ++i) guess[i] += c * (guess[i] - before[i]);
+  return solve(guess);
+}
+
 DensityField Solver::density_field() const {
   const auto& m = *impl_;
   if (m.density.size() != m.mesh.size())

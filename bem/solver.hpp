@@ -128,6 +128,11 @@ class Solver {
   /// Solves from a previous solution on other nodes (resample(), density_field.hpp): how
   /// a time stepper warm-starts every solve although its resolution follows the gaps.
   SolveResult solve(const DensityField& warm_start);
+  /// Solves from the linear extrapolation of two previous solutions,
+  /// warm_start + c (warm_start - earlier), both resampled onto this solver's nodes: a
+  /// time stepper's stage at t_new from solutions at t_a (warm_start) and t_b (earlier)
+  /// takes c = (t_new - t_a) / (t_a - t_b), and starts GMRES an order in h closer.
+  SolveResult solve(const DensityField& warm_start, const DensityField& earlier, double c);
   /// The densities after solve(), as a field that outlives this discretization.
   DensityField density_field() const;
 

@@ -76,8 +76,13 @@ struct Simulation::Impl {
   // also keep the preconditioner blocks of the step's start where its clusters kept
   // their shape; a step's end factors its own, so that the next step's stages reuse the
   // same factorisations whether or not the run was resumed at that step.
-  Evaluation evaluate(const bem::Problem& p, const Evaluation& from,
-                      bool accepted_candidate) const {
+  //
+  // Within a step, a stage's guess is extrapolated linearly in time from the two stages
+  // before it (`earlier`, `c`: bem::Solver::solve); across steps it is not, so that a
+  // resumed run, which has only the last solution, starts every solve from what the
+  // uninterrupted run did.
+  Evaluation evaluate(const bem::Problem& p, const Evaluation& from, bool accepted_candidate,
+                      const Evaluation* earlier = nullptr, double c = 0) const {
     Evaluation e;
     if (!(min_gap(p) > 0)) return e;
     try {
@@ -85,7 +90,7 @@ struct Simulation::Impl {
       o.cross_checks = accepted_candidate && solver.cross_checks;
       if (!accepted_candidate) o.reuse_preconditioner = current.preconditioner;
       bem::Solver s(p, o);
-      e.solve = s.solve(from.field);
+      e.solve = earlier ? s.solve(from.field, earlier->field, c) : s.solve(from.field);
       e.densities.assign(s.densities().begin(), s.densities().end());
       e.field = s.density_field();
       e.preconditioner = s.preconditioner();
@@ -204,7 +209,10 @@ const Observables& Simulation::step() {
       reject(0.25, m.work.rejected_inadmissible);
       continue;
     }
-    const Evaluation s3 = m.evaluate(moved(m.problem, h, {{0.75, &s2.v}}), s2, false);
+    // Stages at h/2, 3h/4 and h: from (0, h/2) to 3h/4 is c = 1/2, from (h/2, 3h/4) to
+    // h is c = 1.
+    const Evaluation s3 =
+        m.evaluate(moved(m.problem, h, {{0.75, &s2.v}}), s2, false, &m.current, 0.5);
     if (!s3.ok) {
       reject(0.25, m.work.rejected_inadmissible);
       continue;
@@ -222,7 +230,7 @@ const Observables& Simulation::step() {
         continue;
       }
     }
-    Evaluation s4 = m.evaluate(next, s3, true);
+    Evaluation s4 = m.evaluate(next, s3, true, &s2, 1.0);
     if (!s4.ok) {
       reject(0.25, m.work.rejected_inadmissible);
       continue;
