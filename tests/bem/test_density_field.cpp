@@ -95,3 +95,20 @@ TEST_CASE("density field: a warm start from a nearby configuration saves iterati
   for (std::size_t k = 0; k < 3; ++k)
     for (int c : {0, 1}) CHECK(rw.forces[k][c] == doctest::Approx(rc.forces[k][c]).epsilon(1e-6));
 }
+
+TEST_CASE("density field: extrapolating two earlier solutions in time saves more") {
+  // Configurations along a path shift = 0, 0.05, 0.10: the third solve starts from the
+  // second alone, or from the second and first extrapolated (c = 1).
+  const SolverOptions o{.accuracy = 1e-8, .threads = 2};
+  Solver s0(box_of_three(), o), s1(box_of_three(0.05), o);
+  s0.solve(), s1.solve();
+  Solver warm(box_of_three(0.1), o), extrapolated(box_of_three(0.1), o);
+  const SolveResult rw = warm.solve(s1.density_field());
+  const SolveResult re = extrapolated.solve(s1.density_field(), s0.density_field(), 1.0);
+  REQUIRE(rw.converged);
+  REQUIRE(re.converged);
+  MESSAGE("iterations warm " << rw.gmres_iterations << ", extrapolated " << re.gmres_iterations);
+  CHECK(re.gmres_iterations < rw.gmres_iterations);
+  for (std::size_t k = 0; k < 3; ++k)
+    for (int c : {0, 1}) CHECK(re.forces[k][c] == doctest::Approx(rw.forces[k][c]).epsilon(1e-6));
+}
