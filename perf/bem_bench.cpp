@@ -23,8 +23,13 @@ double since(clock_type::time_point t0) {
 }
 
 // Random sequential addition with gaps >= gap to every other particle and the walls.
-mrf::bem::Problem random_box(int count, double gap, unsigned seed, double mu_r) {
+mrf::bem::Problem random_box(int count, double gap, unsigned seed, double mu_r,
+                             double fraction = 0) {
   mrf::bem::Problem p{.domain = mrf::bem::Domain::box, .Lx = 158.0, .Ly = 66.67, .H0 = 1};
+  if (fraction > 0) {  // the seed's aspect ratio, scaled to this area fraction
+    const double s = std::sqrt(count * M_PI / (fraction * p.Lx * p.Ly));
+    p.Lx *= s, p.Ly *= s;
+  }
   std::mt19937_64 rng(seed);
   std::uniform_real_distribution<double> ux(1 + gap, p.Lx - 1 - gap), uy(1 + gap, p.Ly - 1 - gap);
   for (long tries = 0; int(p.particles.size()) < count; ++tries) {
@@ -53,7 +58,7 @@ int main(int argc, char** argv) {
   int count = 170, threads = 1, repeat = 3;
   double accuracy = 1e-4, gap = 0.04, mu_r = 2000;
   unsigned seed = 1;
-  double tolerance = 0, cluster_gap = 0.25;
+  double tolerance = 0, cluster_gap = 0.25, fraction = 0;
   bool reference = false, no_mean_completion = false;
   std::string disc = "fourier", positions;
   int cluster_size = 8;
@@ -67,6 +72,9 @@ int main(int argc, char** argv) {
   app.add_option("--seed", seed, "placement seed");
   app.add_option("--discretization", disc, "fourier | panel");
   app.add_option("--cluster-gap", cluster_gap, "preconditioner clusters (0: none)");
+  app.add_option("--fraction", fraction,
+                 "area fraction: the box, of the seed's aspect ratio, scaled to it (0: the "
+                 "seed's box, whatever the count)");
   app.add_option("--cluster-size", cluster_size, "largest preconditioner cluster, particles");
   app.add_option("--cluster-unknowns", cluster_unknowns,
                  "largest preconditioner cluster, unknowns");
@@ -80,7 +88,7 @@ int main(int argc, char** argv) {
                "also solve at accuracy/1000 (fourier) and report the force error against it");
   CLI11_PARSE(app, argc, argv);
 
-  auto problem = random_box(positions.empty() ? count : 0, gap, seed, mu_r);
+  auto problem = random_box(positions.empty() ? count : 0, gap, seed, mu_r, fraction);
   if (!positions.empty()) {
     for (const auto& c : mrf::io::read_positions(positions))
       problem.particles.push_back({.x = c[0], .y = c[1], .radius = 1, .mu_r = mu_r});
@@ -119,7 +127,7 @@ int main(int argc, char** argv) {
   for (int n : last.nodes_per_particle) nmin = std::min(nmin, n), nmax = std::max(nmax, n);
   nlohmann::json j{
       {"count", count},
-      {"area_fraction", count * M_PI / (158.0 * 66.67)},
+      {"area_fraction", count * M_PI / (problem.Lx * problem.Ly)},
       {"accuracy", accuracy},
       {"discretization", disc},
       {"threads", threads},

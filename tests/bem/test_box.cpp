@@ -211,3 +211,20 @@ TEST_CASE("mean completion: fewer iterations, the same forces, zero-mean densiti
   CHECK(net_charge(with) <= net_charge(without));
   CHECK(net_charge(with) < 1e-3 / std::sqrt(300.0));
 }
+
+TEST_CASE("GMRES iterations do not grow with the number of particles at a fixed area fraction") {
+  // 64 and 512 random particles at phi = 0.3 in boxes of the seed's aspect ratio, one
+  // GMRES tolerance for both (the default one tightens as 1/sqrt(M)). Measured with
+  // bem_bench --fraction 0.3: 16-17 and 17-18 iterations over three seeds, and 20-23
+  // for 170 ... 2048 particles at 1e-4 (perf/RESULTS.md).
+  auto iterations = [](int count) {
+    const double area = count * pi / 0.3, aspect = 158.0 / 66.67;
+    const auto p = random_box(count, std::sqrt(area * aspect), std::sqrt(area / aspect), 1);
+    const auto r = Solver(p, {.accuracy = 1e-3, .tolerance = 1e-5, .threads = 2}).solve();
+    REQUIRE(r.converged);
+    return r.gmres_iterations;
+  };
+  const int small = iterations(64), large = iterations(512);
+  MESSAGE("GMRES iterations: 64 particles " << small << ", 512 particles " << large);
+  CHECK(large <= small + 2);
+}
