@@ -59,7 +59,7 @@ int main(int argc, char** argv) {
   double accuracy = 1e-4, gap = 0.04, mu_r = 2000;
   unsigned seed = 1;
   double tolerance = 0, cluster_gap = 0.25, fraction = 0;
-  bool reference = false, no_mean_completion = false;
+  bool reference = false, no_mean_completion = false, no_cross_checks = false;
   std::string disc = "fourier", positions;
   int cluster_size = 8;
   std::size_t cluster_unknowns = 256;
@@ -82,6 +82,9 @@ int main(int argc, char** argv) {
                  "centres in R (x,y per line) in the seed's box instead of a random placement, "
                  "e.g. a clustered state from a run");
   app.add_option("--tolerance", tolerance, "GMRES tolerance (0: the solver's default)");
+  app.add_flag("--no-cross-checks", no_cross_checks,
+               "skip the second force and mu_eff formulas (stress, flux), as the time "
+               "stepper's inner stages do");
   app.add_flag("--no-mean-completion", no_mean_completion,
                "solve without the mean-mode completion (to measure what it saves)");
   app.add_flag("--reference", reference,
@@ -106,6 +109,7 @@ int main(int argc, char** argv) {
                                       .cluster_size = cluster_size,
                                       .cluster_unknowns = cluster_unknowns,
                                       .mean_completion = !no_mean_completion,
+                                      .cross_checks = !no_cross_checks,
                                       .scheduler = sched});
     setup.push_back(since(t0));
     t0 = clock_type::now();
@@ -140,11 +144,12 @@ int main(int argc, char** argv) {
       {"cluster_unknowns", cluster_unknowns},
       {"positions", positions},
       {"mean_completion", !no_mean_completion},
+      {"cross_checks", !no_cross_checks},
       {"clusters", last.clusters},
       {"largest_cluster", last.largest_cluster},
       {"residual", last.residual},
       {"mu_eff", *last.mu_eff},
-      {"mu_eff_flux", *last.mu_eff_flux},
+      {"mu_eff_flux", last.mu_eff_flux ? nlohmann::json(*last.mu_eff_flux) : nlohmann::json()},
       {"error_estimate", last.error_estimate},
       {"setup_seconds", median(setup)},
       {"solve_seconds", t_solve},
