@@ -104,7 +104,7 @@ double project_on_contacts(std::span<const ContactRow> rows, std::span<Vec2> u, 
       lambda[i] = index[i] < m ? la[int(index[i])] : 0.0;
       if (lambda[i] != 0) push(rows[i], lambda[i], u);
     }
-    if (worst_violation(rows, u) <= tol) return worst_violation(rows, u);
+    if (const double worst = worst_violation(rows, u); worst <= tol) return worst;
   }
   // Not feasible yet: drop the pulls (negative multipliers) and sweep from there.
   for (std::size_t i = 0; i < m; ++i)
