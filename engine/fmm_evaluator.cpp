@@ -32,7 +32,11 @@ struct FmmEvaluator::Plan {
   fmm::Parameters prm;
   fmm::Quadtree tree;
   fmm::InteractionLists lists;
-  std::unique_ptr<fmm::ExpansionTables> tables;
+  // Tables for every order up to prm.order, built when first asked for; `tables` is
+  // the one the passes use in the running evaluation. The coefficient buffers keep
+  // prm.order terms per cell, of which a looser evaluation uses the first few.
+  std::vector<std::unique_ptr<fmm::ExpansionTables>> tables_of_order;
+  const fmm::ExpansionTables* tables = nullptr;
   std::unique_ptr<engine::TaskGraph> graph;
   FmmSetupTimes times;
 
@@ -200,7 +204,9 @@ FmmEvaluator::FmmEvaluator(std::shared_ptr<engine::Scheduler> scheduler, fmm::Po
     P.times.lists = seconds_since(t0);
   });
   const auto t0 = Clock::now();
-  P.tables = std::make_unique<fmm::ExpansionTables>(P.prm.order);
+  P.tables_of_order.resize(static_cast<std::size_t>(P.prm.order) + 1);
+  P.tables_of_order.back() = std::make_unique<fmm::ExpansionTables>(P.prm.order);
+  P.tables = P.tables_of_order.back().get();
   const std::size_t coeffs = P.tree.cells.size() * static_cast<std::size_t>(P.prm.order);
   P.scheduler->execute([&] {
     P.multipole.assign(coeffs);
@@ -218,9 +224,20 @@ FmmEvaluator::FmmEvaluator(std::shared_ptr<engine::Scheduler> scheduler, fmm::Po
 
 FmmEvaluator::~FmmEvaluator() = default;
 
+int FmmEvaluator::order_for(double eps) const {
+  const Plan& P = *plan_;
+  if (!(eps > 0)) return P.prm.order;
+  // The plan's own theta: the tree and lists stay, only the expansions are cut.
+  return std::min(fmm::order_for(eps, P.prm.theta), P.prm.order);
+}
+
 void FmmEvaluator::evaluate(fmm::StrengthsView s, std::span<double> potential,
-                            std::span<complex> gradient) {
+                            std::span<complex> gradient, double eps) {
   Plan& P = *plan_;
+  last_order_ = order_for(eps);
+  auto& tables = P.tables_of_order[static_cast<std::size_t>(last_order_)];
+  if (!tables) tables = std::make_unique<fmm::ExpansionTables>(last_order_);
+  P.tables = tables.get();
   const std::size_t ns = P.tree.n_src(), nt = P.tree.n_tgt();
   auto check_size = [&](std::size_t got, std::size_t want, const char* what) {
     if (got != 0 && got != want)

@@ -62,8 +62,17 @@ class FmmEvaluator {
   /// Potential and gradient (d_x u + i d_y u) at every target; either output may be
   /// empty if not wanted. Throws std::invalid_argument on sizes that do not match or
   /// non-finite strengths (naming the first).
+  ///
+  /// `eps`, if given and looser than the plan's, asks this evaluation for that accuracy
+  /// only: the same tree and lists with fewer expansion terms (order_for(eps)), which is
+  /// what an inexact Krylov method wants from its later products (gmres.hpp). The
+  /// near field is exact either way, so the saving is the far field's.
   void evaluate(fmm::StrengthsView strengths, std::span<double> potential,
-                std::span<fmm::complex> gradient);
+                std::span<fmm::complex> gradient, double eps = 0);
+  /// The expansion terms an evaluation at accuracy eps uses (the plan's for eps = 0 or
+  /// tighter), and the terms the last evaluation used.
+  int order_for(double eps) const;
+  int last_order() const { return last_order_; }
 
   /// From now on the potential is needed only at the targets with wanted[i] != 0 (caller
   /// order, one flag per target): the near field skips the logarithms elsewhere, and the
@@ -92,6 +101,7 @@ class FmmEvaluator {
 
  private:
   std::unique_ptr<Plan> plan_;
+  int last_order_ = 0;
 };
 
 }  // namespace mrf

@@ -8,12 +8,15 @@ namespace mrf::fmm {
 // on five distributions (perf/RESULTS.md, "choice of order"), the largest relative error
 // of potential and gradient is about 0.03 theta^p: random phases cancel most of the
 // worst-case bound. The order asks for 0.1 theta^p <= eps, a margin of three or more.
-Parameters parameters_for(double eps) {
+int order_for(double eps, double theta) {
   eps = std::clamp(eps, 1e-15, 1e-1);
+  return std::clamp(static_cast<int>(std::ceil(std::log(eps / 0.1) / std::log(theta))), 4, 64);
+}
+
+Parameters parameters_for(double eps) {
   Parameters prm;
   prm.theta = 0.45;
-  prm.order =
-      std::clamp(static_cast<int>(std::ceil(std::log(eps / 0.1) / std::log(prm.theta))), 4, 64);
+  prm.order = order_for(eps, prm.theta);
   prm.leaf_size = 40;
   return prm;
 }

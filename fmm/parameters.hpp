@@ -14,4 +14,7 @@ struct Parameters {
 /// Parameters for a target relative accuracy eps (clamped to [1e-15, 1e-1]).
 Parameters parameters_for(double eps);
 
+/// The expansion terms for accuracy eps at acceptance parameter theta (at least 4).
+int order_for(double eps, double theta);
+
 }  // namespace mrf::fmm

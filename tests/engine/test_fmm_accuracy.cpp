@@ -118,6 +118,39 @@ TEST_CASE("fmm: one plan, many strengths (the GMRES pattern)") {
   }
 }
 
+TEST_CASE("fmm: a looser evaluation on a tight plan (inexact Krylov's products)") {
+  // One plan at 1e-12; each evaluation asks for less and gets it with fewer terms, and
+  // what it asks for is still below the error; asking for more than the plan gives the
+  // plan's result exactly.
+  for (const char* dist : {"circles", "clusters"}) {
+    const auto p = testing::make_points(dist, 3000, 12);
+    const Strengths s = random_strengths(p.size(), 2, 13);
+    std::vector<double> ur(p.size()), u(p.size()), u_plan(p.size());
+    std::vector<complex> gr(p.size()), g(p.size()), g_plan(p.size());
+    fmm::direct_sum({p.x, p.y}, {s.q, s.d}, {p.x, p.y}, ur, gr);
+    FmmEvaluator f({p.x, p.y}, {.eps = 1e-12, .threads = 2});
+    f.evaluate({s.q, s.d}, u_plan, g_plan);
+    CHECK(f.last_order() == f.parameters().order);
+    int previous = f.parameters().order;
+    for (double eps : {1e-9, 1e-6, 1e-3, 1e-2}) {
+      f.evaluate({s.q, s.d}, u, g, eps);
+      const Errors e = compare(u, g, ur, gr);
+      const std::string dist_name = dist;
+      CAPTURE(dist_name);
+      CAPTURE(eps);
+      CAPTURE(f.last_order());
+      CHECK(f.last_order() < previous);
+      CHECK(f.last_order() == f.order_for(eps));
+      CHECK(e.potential < eps);
+      CHECK(e.gradient < eps);
+      previous = f.last_order();
+    }
+    f.evaluate({s.q, s.d}, u, g, 1e-14);
+    CHECK(u == u_plan);
+    CHECK(g == g_plan);
+  }
+}
+
 TEST_CASE("fmm: 1 and 2 threads agree bitwise") {
   const auto p = testing::make_points("circles", 20000, 7);
   const Strengths s = random_strengths(p.size(), 2, 9);
