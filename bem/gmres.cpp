@@ -1,6 +1,7 @@
 #include <oneapi/tbb/blocked_range.h>
 #include <oneapi/tbb/parallel_reduce.h>
 
+#include <algorithm>
 #include <cmath>
 #include <mrfluid/bem/gmres.hpp>
 
@@ -30,6 +31,12 @@ void axpy(double alpha, std::span<const double> x, std::span<double> y) {
 
 GmresResult gmres(const LinearMap& A, const LinearMap& precondition, std::span<const double> b,
                   std::span<double> x, const GmresOptions& options) {
+  return gmres([&](std::span<const double> in, std::span<double> out, double) { A(in, out); },
+               precondition, b, x, options);
+}
+
+GmresResult gmres(const RelaxedMap& A, const LinearMap& precondition, std::span<const double> b,
+                  std::span<double> x, const GmresOptions& options) {
   const std::size_t n = b.size();
   const int m = std::max(1, options.restart);
   GmresResult result;
@@ -50,13 +57,19 @@ GmresResult gmres(const LinearMap& A, const LinearMap& precondition, std::span<c
       std::copy(in.begin(), in.end(), out.begin());
   };
   auto residual = [&](std::span<double> r) {
-    A(x, r);
+    if (std::all_of(x.begin(), x.end(), [](double v) { return v == 0; })) {
+      std::copy(b.begin(), b.end(), r.begin());
+      return;
+    }
+    A(x, r, 1.0);
+    ++result.products;
     for (std::size_t i = 0; i < n; ++i) r[i] = b[i] - r[i];
   };
 
   residual(V[0]);
   double beta = norm(V[0]);
   int false_convergences = 0;
+  bool relax = options.relax;
   while (true) {
     if (beta / bnorm <= options.tolerance || result.iterations >= options.max_iterations) break;
     for (auto& v : V[0]) v /= beta;
@@ -66,7 +79,12 @@ GmresResult gmres(const LinearMap& A, const LinearMap& precondition, std::span<c
     for (; k < m && result.iterations < options.max_iterations; ++k) {
       if (V.size() < std::size_t(k) + 2) V.emplace_back(n);
       apply_M(V[k], z);
-      A(z, V[k + 1]);
+      // |g[k]| is the residual before this product (gmres.hpp).
+      const double slack =
+          relax ? 1.0 / (std::max(std::abs(g[k]) / bnorm, options.tolerance) * (k + 1)) : 1.0;
+      result.slack.push_back(std::max(1.0, slack));
+      A(z, V[k + 1], result.slack.back());
+      ++result.products;
       // Modified Gram-Schmidt, repeated once ("twice is enough") for the loss of
       // orthogonality that high-contrast, near-contact systems provoke.
       for (int pass = 0; pass < 2; ++pass)
@@ -110,9 +128,10 @@ GmresResult gmres(const LinearMap& A, const LinearMap& precondition, std::span<c
     beta = norm(V[0]);
     // When the recurrence's estimate said converged but the true residual (held up by
     // the FMM's accuracy) does not follow, more restarts will not help beyond a couple.
-    if (result.history.back() <= options.tolerance && beta / bnorm > options.tolerance &&
-        ++false_convergences > 2)
-      break;
+    if (result.history.back() <= options.tolerance && beta / bnorm > options.tolerance) {
+      relax = false;  // the relaxed products may be what holds it up
+      if (++false_convergences > 2) break;
+    }
   }
   result.residual = beta / bnorm;
   result.converged = result.residual <= options.tolerance;

@@ -52,27 +52,32 @@ struct Solver::Impl {
   std::vector<complex> dipole, grad;
   SolveTimes setup;
   double matvec_seconds = 0;
+  long matvec_terms = 0, matvecs = 0;        // expansion terms summed over the products
   const double* field_of_density = nullptr;  // the workspace holds the field of density
 
   bool has_walls() const { return mesh.size() > mesh.particle_nodes; }
 
   // FMM strengths of the densities u (SPEC §2.3): a single layer is a charge
   // ds eta / 2 pi, a double layer a dipole -nu ds xi / 2 pi.
-  void far_field(std::span<const double> u, bool singles = true, bool dipoles = true) {
+  // `slack` >= 1 loosens the FMM's accuracy for this evaluation (gmres.hpp).
+  void far_field(std::span<const double> u, bool singles = true, bool dipoles = true,
+                 double slack = 1) {
     const std::size_t np = mesh.particle_nodes, n = mesh.size();
     for (std::size_t i = 0; i < np; ++i) charge[i] = inv_2pi * mesh.ds[i] * u[i];
     for (std::size_t i = np; i < n; ++i) dipole[i] = -inv_2pi * mesh.ds[i] * mesh.nu[i] * u[i];
     fmm::StrengthsView s;
     if (np && singles) s.charge = charge;
     if (has_walls() && dipoles) s.dipole = dipole;
-    fmm->evaluate(s, pot, grad);
+    fmm->evaluate(s, pot, grad, slack > 1 ? eps_fmm * slack : 0.0);
   }
 
   // The integral operators of SPEC §2.2.
-  void matvec(std::span<const double> u, std::span<double> out) {
+  void matvec(std::span<const double> u, std::span<double> out, double slack = 1) {
     const auto t0 = clock::now();
-    far_field(u);
-    field_of_density = u.data() == density.data() ? density.data() : nullptr;
+    far_field(u, true, true, slack);
+    matvec_terms += fmm->last_order();
+    ++matvecs;
+    field_of_density = u.data() == density.data() && slack == 1 ? density.data() : nullptr;
     const std::size_t np = mesh.particle_nodes, n = mesh.size();
     for (std::size_t t = 0; t < np; ++t) out[t] = (std::conj(mesh.nu[t]) * grad[t]).real();
     for (std::size_t t = np; t < n; ++t) out[t] = pot[t];
@@ -204,20 +209,25 @@ SolveResult Solver::solve(std::span<const double> warm_start) {
   m.scheduler->execute([&] {
     auto t0 = clock::now();
     m.matvec_seconds = 0;
+    m.matvec_terms = m.matvecs = 0;
     const auto b = m.rhs();
     m.density.assign(n, 0.0);
     if (!warm_start.empty()) std::copy(warm_start.begin(), warm_start.end(), m.density.begin());
     LinearMap precondition;
     if (m.preconditioner && m.preconditioner->clusters())
       precondition = [&](auto in, auto out) { m.preconditioner->apply(in, out); };
-    const auto res =
-        gmres([&](auto in, auto out) { m.matvec(in, out); }, precondition, b, m.density,
-              {.tolerance = m.tolerance,
-               .max_iterations = m.options.max_iterations,
-               .restart = m.options.restart});
+    const auto res = gmres([&](std::span<const double> in, std::span<double> out,
+                               double slack) { m.matvec(in, out, slack); },
+                           precondition, b, m.density,
+                           {.tolerance = m.tolerance,
+                            .max_iterations = m.options.max_iterations,
+                            .restart = m.options.restart,
+                            .relax = m.options.relax_products});
     r.gmres_iterations = res.iterations;
     r.residual = res.residual;
     r.converged = res.converged;
+    r.operator_products = res.products;
+    if (m.matvecs) r.mean_fmm_terms = double(m.matvec_terms) / double(m.matvecs);
     r.times.gmres = seconds_since(t0);
     r.times.matvec = m.matvec_seconds;
     t0 = clock::now();

@@ -66,6 +66,10 @@ struct SolverOptions {
   bool mean_completion = true;
   int max_iterations = 1000;
   int restart = 200;
+  /// Inexact GMRES (gmres.hpp): once the residual has fallen to r, products run the FMM
+  /// to accuracy eps / r, with fewer expansion terms on the same tree; the final
+  /// residual and the observables use the full accuracy. Off only to measure it.
+  bool relax_products = true;
   /// Also compute the second, independent formulas of SPEC §3.1-3.2: forces_stress and
   /// mu_eff_flux. They cross-check a solve but cost an FMM evaluation and the wall
   /// quadrature (a fifth of a dynamics solve); a time stepper that needs only the forces
@@ -98,6 +102,8 @@ struct SolveResult {
   int gmres_iterations = 0;
   double residual = 0;  ///< final relative residual ||b - Ax|| / ||b||
   bool converged = false;
+  int operator_products = 0;  ///< matvecs of GMRES, exact residuals included
+  double mean_fmm_terms = 0;  ///< expansion terms per matvec (relaxed ones use fewer)
   /// SPEC §3.2: from the induced dipoles, and from the flux through the walls. Box only.
   std::optional<double> mu_eff, mu_eff_flux;
   std::vector<Vec2> forces;         ///< SPEC §3.1 charge formula, per particle

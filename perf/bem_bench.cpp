@@ -59,7 +59,7 @@ int main(int argc, char** argv) {
   double accuracy = 1e-4, gap = 0.04, mu_r = 2000;
   unsigned seed = 1;
   double tolerance = 0, cluster_gap = 0.25, fraction = 0;
-  bool reference = false, no_mean_completion = false, no_cross_checks = false;
+  bool reference = false, no_mean_completion = false, no_cross_checks = false, no_relax = false;
   std::string disc = "fourier", positions;
   int cluster_size = 8;
   std::size_t cluster_unknowns = 256;
@@ -85,6 +85,9 @@ int main(int argc, char** argv) {
   app.add_flag("--no-cross-checks", no_cross_checks,
                "skip the second force and mu_eff formulas (stress, flux), as the time "
                "stepper's inner stages do");
+  app.add_flag("--no-relax", no_relax,
+               "every GMRES product at the full FMM accuracy (to measure what inexact GMRES "
+               "saves)");
   app.add_flag("--no-mean-completion", no_mean_completion,
                "solve without the mean-mode completion (to measure what it saves)");
   app.add_flag("--reference", reference,
@@ -109,6 +112,7 @@ int main(int argc, char** argv) {
                                       .cluster_size = cluster_size,
                                       .cluster_unknowns = cluster_unknowns,
                                       .mean_completion = !no_mean_completion,
+                                      .relax_products = !no_relax,
                                       .cross_checks = !no_cross_checks,
                                       .scheduler = sched});
     setup.push_back(since(t0));
@@ -139,6 +143,9 @@ int main(int argc, char** argv) {
       {"nodes_per_particle_min", nmin},
       {"nodes_per_particle_max", nmax},
       {"gmres_iterations", last.gmres_iterations},
+      {"operator_products", last.operator_products},
+      {"relax_products", !no_relax},
+      {"mean_fmm_terms", last.mean_fmm_terms},
       {"cluster_gap", cluster_gap},
       {"cluster_size", cluster_size},
       {"cluster_unknowns", cluster_unknowns},

@@ -22,6 +22,7 @@ mrfluid_test(test_fmm_schedule engine/test_fmm_schedule.cpp)
 mrfluid_test(test_fmm_accuracy engine/test_fmm_accuracy.cpp)
 mrfluid_test(test_fmm_edge_cases engine/test_fmm_edge_cases.cpp)
 
+mrfluid_test(test_bem_gmres bem/test_gmres.cpp)
 mrfluid_test(test_bem_layer_weights bem/test_layer_weights.cpp)
 mrfluid_test(test_bem_single_disk bem/test_single_disk.cpp)
 
