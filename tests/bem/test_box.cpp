@@ -29,9 +29,10 @@ TEST_CASE("a centred disk feels no force; the two mu_eff formulas agree") {
   for (int c = 0; c < 2; ++c) CHECK(std::abs(r.forces[0][c]) < 1e-8);
   CHECK(*r.mu_eff > 1.05);
   CHECK(*r.mu_eff_flux == doctest::Approx(*r.mu_eff).epsilon(1e-7));
-  // The seed's panels break the up-down symmetry at O(h^2): midpoint panels on the walls
-  // represent the constant part of the wall data only to second order.
-  double last = 0;
+  // The seed's panels keep the symmetry too: the walls carry only the particles' image
+  // field (solver.cpp, rhs()), not the wall data, so no panel rule breaks it. (Once they
+  // carried the wall data, and the force fell as O(h^2); now it is 3e-12, 4e-15 and
+  // 5e-16 at 64, 128 and 256 panels, round-off, and an order measured on it was noise.)
   for (int n : {64, 128, 256}) {
     const auto q = Solver(p, {.discretization = Discretization::panel,
                               .nodes_per_particle = n,
@@ -39,11 +40,9 @@ TEST_CASE("a centred disk feels no force; the two mu_eff formulas agree") {
                               .threads = 2})
                        .solve();
     CAPTURE(n);
-    CHECK(std::abs(q.forces[0][0]) < 1e-8);
-    if (last > 0) CHECK(last / std::abs(q.forces[0][1]) > 3.5);  // order >= 1.8
+    for (int c = 0; c < 2; ++c) CHECK(std::abs(q.forces[0][c]) < 1e-8);
     CHECK(*q.mu_eff_flux == doctest::Approx(*q.mu_eff).epsilon(1e-5));
     CHECK(*q.mu_eff == doctest::Approx(*r.mu_eff).epsilon(2e-5));
-    last = std::abs(q.forces[0][1]);
   }
 }
 
@@ -210,6 +209,40 @@ TEST_CASE("mean completion: fewer iterations, the same forces, zero-mean densiti
                                                         << net_charge(without));
   CHECK(net_charge(with) <= net_charge(without));
   CHECK(net_charge(with) < 1e-3 / std::sqrt(300.0));
+}
+
+TEST_CASE("inexact GMRES: relaxed products, the same residual and forces, fewer terms") {
+  const auto p = random_box(300, 60, 50, 3);  // area fraction 0.31
+  const double acc = 1e-6;
+  Solver relaxed(p, {.accuracy = acc, .threads = 2});
+  Solver exact(p, {.accuracy = acc, .relax_products = false, .threads = 2});
+  const auto a = relaxed.solve(), b = exact.solve();
+  REQUIRE(a.converged);  // the exact residual b - A x, at the full FMM accuracy
+  REQUIRE(b.converged);
+  MESSAGE("iterations relaxed " << a.gmres_iterations << ", exact " << b.gmres_iterations
+                                << "; expansion terms per product " << a.mean_fmm_terms
+                                << " against " << b.mean_fmm_terms);
+  CHECK(a.gmres_iterations <= b.gmres_iterations + 1);
+  CHECK(a.mean_fmm_terms < 0.75 * b.mean_fmm_terms);
+  double fmax = 0, diff = 0;
+  for (std::size_t k = 0; k < a.forces.size(); ++k) {
+    fmax = std::max(fmax, std::hypot(b.forces[k][0], b.forces[k][1]));
+    diff = std::max(diff,
+                    std::hypot(a.forces[k][0] - b.forces[k][0], a.forces[k][1] - b.forces[k][1]));
+  }
+  MESSAGE("largest force difference / largest force " << diff / fmax);
+  CHECK(diff < 0.1 * acc * fmax);
+  CHECK(std::abs(*a.mu_eff - *b.mu_eff) < 0.1 * acc);
+  CHECK(std::abs(*a.mu_eff_flux - *b.mu_eff) < acc);
+  // From a nearby solution the residual starts small, so every product is relaxed.
+  auto q = p;
+  for (auto& particle : q.particles) particle.x += 1e-4;
+  Solver moved(q, {.accuracy = acc, .threads = 2});
+  const auto warm = moved.solve(relaxed.density_field());
+  REQUIRE(warm.converged);
+  MESSAGE("warm: " << warm.gmres_iterations << " iterations, " << warm.mean_fmm_terms
+                   << " terms per product");
+  CHECK(warm.mean_fmm_terms < a.mean_fmm_terms);
 }
 
 TEST_CASE("GMRES iterations do not grow with the number of particles at a fixed area fraction") {
