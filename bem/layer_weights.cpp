@@ -167,22 +167,41 @@ void circle_weights(complex c, double R, double theta0, int n, complex z, int on
   const double step = 2 * std::numbers::pi / n;
   const complex zeta = on_node >= 0 ? std::polar(1.0, -(theta0 + step * on_node)) : R / dz;
   const double logr = on_node >= 0 ? std::log(R) : std::log(std::abs(dz));
+  const complex zeta_theta0_M = exterior ? std::pow(zeta * std::polar(1.0, theta0), M) : 0.0;
   for (int j = 0; j < n; ++j) {
     const double th = theta0 + step * j;
     // Each node's interpolating trigonometric polynomial has coefficients
     // a_m = e^{-i m th} / n (|m| < M), half that at the Nyquist mode |m| = M.
     if (exterior) {
       const complex s = zeta * std::polar(1.0, th);
-      complex sm = 1, sum = 0;
-      double sum_log = 0;
-      for (int m = 1; m <= M; ++m) {
-        sm *= s;
-        const double cm = m == M ? 0.5 : 1.0;
-        sum += cm * sm;
-        sum_log += cm * sm.real() / m;
+      if (!pot.empty()) {
+        complex sm = 1;
+        double sum_log = 0;
+        for (int m = 1; m <= M; ++m) {
+          sm *= s;
+          sum_log += (m == M ? 0.5 : 1.0) * sm.real() / m;
+        }
+        pot[j] = R / n * (logr - sum_log);
       }
-      if (!pot.empty()) pot[j] = R / n * (logr - sum_log);
       if (!grad.empty()) {
+        // sum_{m=1}^{M} s^m - s^M / 2 in closed form: the gradient, all a particle
+        // target needs, in O(n) per element instead of O(n^2). s^M = (zeta e^{i theta0})^M
+        // (-1)^j since M step = pi. Where 1 - s is small the quotient would lose digits
+        // (|1 - s| >= 2 sin(pi / n) on the circle, about the gap off it), so the series
+        // is summed there.
+        const complex one_minus_s = 1.0 - s;
+        complex sum;
+        if (std::abs(one_minus_s) > 0.05) {
+          const complex sM = (j % 2 ? -1.0 : 1.0) * zeta_theta0_M;
+          sum = s * (1.0 - sM) / one_minus_s - 0.5 * sM;
+        } else {
+          complex sm = 1;
+          sum = 0;
+          for (int m = 1; m <= M; ++m) {
+            sm *= s;
+            sum += (m == M ? 0.5 : 1.0) * sm;
+          }
+        }
         complex g = std::conj(R / double(n) * (1.0 + sum) * zeta / R);
         if (j == on_node) g -= 0.5 * std::polar(1.0, th);  // + side -> principal value
         grad[j] = g;
