@@ -18,6 +18,7 @@ void each_counter(W& w, F&& f) {
   f("seconds.preconditioner", w.solve.preconditioner);
   f("seconds.gmres", w.solve.gmres);
   f("seconds.matvec", w.solve.matvec);
+  f("seconds.block_solves", w.solve.block_solves);
   f("seconds.observables", w.solve.observables);
   f("seconds.repulsion_and_projection", w.repulsion_and_projection);
   f("rejected.error", w.rejected_error);

@@ -36,6 +36,7 @@ nlohmann::json solve_times_json(const bem::SolveTimes& t) {
           {"preconditioner", t.preconditioner},
           {"gmres", t.gmres},
           {"matvec", t.matvec},
+          {"block_solves", t.block_solves},
           {"observables", t.observables},
           {"total", t.total()}};
 }

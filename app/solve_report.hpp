@@ -15,7 +15,8 @@ namespace mrf::app {
 nlohmann::json solve_json(const io::Case& c, const bem::SolveResult& result);
 
 /// Seconds by stage: {"discretize", "fmm_setup", "near_field", "preconditioner", "gmres",
-/// "matvec" (part of gmres), "observables", "total"}; of one solve or summed over many.
+/// "matvec" and "block_solves" (parts of gmres), "observables", "total"}; of one solve or summed
+/// over many.
 nlohmann::json solve_times_json(const bem::SolveTimes& t);
 
 /// A few lines: the case, the solve's size and convergence, mu_eff, forces per particle

@@ -215,7 +215,11 @@ SolveResult Solver::solve(std::span<const double> warm_start) {
     if (!warm_start.empty()) std::copy(warm_start.begin(), warm_start.end(), m.density.begin());
     LinearMap precondition;
     if (m.preconditioner && m.preconditioner->clusters())
-      precondition = [&](auto in, auto out) { m.preconditioner->apply(in, out); };
+      precondition = [&](auto in, auto out) {
+        const auto t1 = clock::now();
+        m.preconditioner->apply(in, out);
+        r.times.block_solves += seconds_since(t1);
+      };
     const auto res = gmres([&](std::span<const double> in, std::span<double> out,
                                double slack) { m.matvec(in, out, slack); },
                            precondition, b, m.density,

@@ -91,6 +91,7 @@ struct SolveTimes {
   double preconditioner = 0;  ///< cluster blocks: assembly and factorisation
   double gmres = 0;           ///< the iteration, matvecs included
   double matvec = 0;          ///< of which: FMM evaluations and near-field products
+  double block_solves = 0;    ///< and of which: the preconditioner's block solves
   double observables = 0;     ///< forces, dipoles, mu_eff
   double total() const {
     return discretize + fmm_setup + near_field + preconditioner + gmres + observables;

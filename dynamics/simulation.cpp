@@ -100,6 +100,7 @@ struct Simulation::Impl {
       work.solve.discretize += st.discretize, work.solve.fmm_setup += st.fmm_setup;
       work.solve.near_field += st.near_field, work.solve.preconditioner += st.preconditioner;
       work.solve.gmres += st.gmres, work.solve.matvec += st.matvec;
+      work.solve.block_solves += st.block_solves;
       work.solve.observables += st.observables;
       ++work.solves, work.gmres_iterations += e.solve.gmres_iterations;
     } catch (const std::invalid_argument&) {

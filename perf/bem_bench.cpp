@@ -172,6 +172,7 @@ int main(int argc, char** argv) {
         {"preconditioner", last.times.preconditioner},
         {"gmres", last.times.gmres},
         {"matvec", last.times.matvec},
+        {"block_solves", last.times.block_solves},
         {"observables", last.times.observables}}}};
   if (reference) {
     // Force error: max_k |F_k - F_ref_k| / max_k |F_ref_k|, the reference a Fourier solve

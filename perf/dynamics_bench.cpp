@@ -117,7 +117,8 @@ int main(int argc, char** argv) {
         {"near_field", w.solve.near_field},
         {"preconditioner", w.solve.preconditioner},
         {"gmres_far_and_near", w.solve.matvec},
-        {"gmres_overhead", w.solve.gmres - w.solve.matvec},
+        {"gmres_block_solves", w.solve.block_solves},
+        {"gmres_overhead", w.solve.gmres - w.solve.matvec - w.solve.block_solves},
         {"forces_and_observables", w.solve.observables},
         {"repulsion_and_projection", w.repulsion_and_projection}}}};
   std::cout << j.dump() << std::endl;

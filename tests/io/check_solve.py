@@ -52,7 +52,7 @@ def check_json(exe, case):
     assert len(r["nodes_per_particle"]) == n
     assert r["units"] == {"system": "reduced", "length": "R", "force": "mu0 H0^2 R",
                           "dipole": "H0 R^2"}
-    assert {"discretize", "fmm_setup", "near_field", "preconditioner", "gmres", "matvec",
+    assert {"discretize", "fmm_setup", "near_field", "preconditioner", "gmres", "matvec", "block_solves",
             "observables", "total"} <= set(r["times"])
     # Two particles side by side across the field repel (particle 0 is on the left),
     # with equal and opposite forces.
