@@ -47,8 +47,11 @@ struct SolverOptions {
   /// GMRES relative residual; 0: accuracy / (10 sqrt(particles)).
   double tolerance = 0;
   /// Block-Jacobi over clusters of particles closer than `cluster_gap` radii (at most
-  /// `cluster_size` particles each); cluster_gap = 0 turns it off.
-  double cluster_gap = 0.25;
+  /// `cluster_size` particles each); 0, the default, turns it off. 0.25 makes an
+  /// isolated chain in one block converge at once, but in suspensions the blocks save
+  /// about 2 iterations in 23 and cost more than that: off, 1024 random particles solve
+  /// 5-7 % faster at 1e-4 and 1e-6, and dynamics runs 10-15 % (perf/RESULTS.md).
+  double cluster_gap = 0;
   int cluster_size = 8;
   /// ... and at most this many unknowns per cluster (preconditioner.hpp): pairs at the
   /// resolutions of 4 % gaps.

@@ -58,7 +58,7 @@ int main(int argc, char** argv) {
   int count = 170, threads = 1, repeat = 3;
   double accuracy = 1e-4, gap = 0.04, mu_r = 2000;
   unsigned seed = 1;
-  double tolerance = 0, cluster_gap = 0.25, fraction = 0;
+  double tolerance = 0, cluster_gap = 0, fraction = 0;
   bool reference = false, no_mean_completion = false, no_cross_checks = false, no_relax = false;
   std::string disc = "fourier", positions;
   int cluster_size = 8;
@@ -71,7 +71,9 @@ int main(int argc, char** argv) {
   app.add_option("--mu-r", mu_r, "relative permeability");
   app.add_option("--seed", seed, "placement seed");
   app.add_option("--discretization", disc, "fourier | panel");
-  app.add_option("--cluster-gap", cluster_gap, "preconditioner clusters (0: none)");
+  app.add_option(
+      "--cluster-gap", cluster_gap,
+      "preconditioner clusters within this gap, R (0: none, the default; 0.25 joins pairs)");
   app.add_option("--fraction", fraction,
                  "area fraction: the box, of the seed's aspect ratio, scaled to it (0: the "
                  "seed's box, whatever the count)");

@@ -21,7 +21,7 @@ int main(int argc, char** argv) {
   bool trace = false;
   int cluster_size = 8;
   std::size_t cluster_unknowns = 256;
-  double reuse_shift = 0.05, cluster_gap = 0.25;
+  double reuse_shift = 0.05, cluster_gap = 0;
   std::string positions, save_state, restore_state;
   app.add_option("--count", count, "particles (seed: 170, 341, 511, 682, 1024)");
   app.add_option("--t-end", t_end, "simulated time, tau (0.09 s is 142 tau at Re = 1e-3)");
@@ -31,7 +31,9 @@ int main(int argc, char** argv) {
   app.add_option("--tolerance", tolerance, "local error per step, R");
   app.add_option("--seed", seed, "placement seed");
   app.add_flag("--trace", trace, "one line per accepted step on stderr (t, dt, rejected, GMRES)");
-  app.add_option("--cluster-gap", cluster_gap, "preconditioner clusters (0: none)");
+  app.add_option(
+      "--cluster-gap", cluster_gap,
+      "preconditioner clusters within this gap, R (0: none, the default; 0.25 joins pairs)");
   app.add_option("--cluster-size", cluster_size, "preconditioner: largest cluster, particles");
   app.add_option("--cluster-unknowns", cluster_unknowns,
                  "preconditioner: largest cluster, unknowns");

@@ -248,8 +248,8 @@ TEST_CASE("inexact GMRES: relaxed products, the same residual and forces, fewer 
 TEST_CASE("GMRES iterations do not grow with the number of particles at a fixed area fraction") {
   // 64 and 512 random particles at phi = 0.3 in boxes of the seed's aspect ratio, one
   // GMRES tolerance for both (the default one tightens as 1/sqrt(M)). Measured with
-  // bem_bench --fraction 0.3: 16-17 and 17-18 iterations over three seeds, and 20-23
-  // for 170 ... 2048 particles at 1e-4 (perf/RESULTS.md).
+  // bem_bench --fraction 0.3: 17 and 17 iterations here, and 21-24 for 170 ... 2048
+  // particles at 1e-4 (docs/bem.md).
   auto iterations = [](int count) {
     const double area = count * pi / 0.3, aspect = 158.0 / 66.67;
     const auto p = random_box(count, std::sqrt(area * aspect), std::sqrt(area / aspect), 1);

@@ -136,10 +136,12 @@ TEST_CASE("cluster preconditioner: a chain within one block converges at once, s
   Problem p{.domain = Domain::free_space, .H0 = 1};
   for (int i = 0; i < 8; ++i)
     p.particles.push_back({.x = 0.013 * i, .y = i * 2.04, .radius = 1, .mu_r = 2000});
-  const auto plain = Solver(p, {.accuracy = 1e-8, .cluster_gap = 0, .threads = 2}).solve();
+  const auto plain = Solver(p, {.accuracy = 1e-8, .threads = 2}).solve();  // off by default
   // Eight particles at this accuracy have more unknowns than the default cap.
-  const auto pre = Solver(p, {.accuracy = 1e-8, .cluster_unknowns = 1 << 20, .threads = 2}).solve();
-  const auto capped = Solver(p, {.accuracy = 1e-8, .threads = 2}).solve();
+  const auto pre =
+      Solver(p, {.accuracy = 1e-8, .cluster_gap = 0.25, .cluster_unknowns = 1 << 20, .threads = 2})
+          .solve();
+  const auto capped = Solver(p, {.accuracy = 1e-8, .cluster_gap = 0.25, .threads = 2}).solve();
   CHECK(capped.clusters >= 2);
   CHECK(capped.largest_cluster < 8);
   CHECK(capped.gmres_iterations < plain.gmres_iterations);
@@ -163,7 +165,8 @@ TEST_CASE("cluster preconditioner: blocks of a cluster that kept its shape are r
     p.particles.push_back({.x = 0.013 * i, .y = i * 2.04, .radius = 1, .mu_r = 2000});
   p.particles.push_back({.x = 10, .y = 0, .radius = 1, .mu_r = 2000});
   p.particles.push_back({.x = 10.3, .y = 2.05, .radius = 1, .mu_r = 2000});
-  const SolverOptions opt{.accuracy = 1e-8, .cluster_unknowns = 1 << 20, .threads = 2};
+  const SolverOptions opt{
+      .accuracy = 1e-8, .cluster_gap = 0.25, .cluster_unknowns = 1 << 20, .threads = 2};
   Solver first(p, opt);
   const auto r0 = first.solve();
   REQUIRE(r0.clusters == 2);
