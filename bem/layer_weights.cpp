@@ -191,7 +191,7 @@ void circle_weights(complex c, double R, double theta0, int n, complex z, int on
         // is summed there.
         const complex one_minus_s = 1.0 - s;
         complex sum;
-        if (std::abs(one_minus_s) > 0.05) {
+        if (std::norm(one_minus_s) > 0.05 * 0.05) {
           const complex sM = (j % 2 ? -1.0 : 1.0) * zeta_theta0_M;
           sum = s * (1.0 - sM) / one_minus_s - 0.5 * sM;
         } else {

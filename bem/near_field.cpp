@@ -34,14 +34,28 @@ Zone zone(const Element& e, double eps) {
   return {0.5 * (e.a + e.b), 0.25 * std::abs(e.b - e.a) * (rho + 1 / rho)};
 }
 
-bool is_near(const Element& e, complex z, double eps) {
-  if (e.kind == Element::Kind::circle) {
-    const double r = std::abs(z - e.c), L = std::log(1 / eps) / e.count;
-    return r < e.radius * std::exp(L) && r > e.radius * std::exp(-L);
+// Whether the point rule of element e errs by more than eps at z; set up once per
+// element, asked once per candidate target.
+struct NearTest {
+  const Element& e;
+  double inner2 = 0, outer2 = 0, rho_crit = 0;
+  NearTest(const Element& el, double eps) : e(el) {
+    if (e.kind == Element::Kind::circle) {
+      // R e^-L < r < R e^L, squared: no square root or exponential per candidate.
+      const double L2 = 2 * std::log(1 / eps) / e.count, R2 = e.radius * e.radius;
+      inner2 = R2 * std::exp(-L2), outer2 = R2 * std::exp(L2);
+    } else {
+      rho_crit = segment_rho_crit(int(e.count), eps);
+    }
   }
-  const complex u = (z - 0.5 * (e.a + e.b)) / (0.5 * (e.b - e.a));
-  return bernstein_rho(u) < segment_rho_crit(int(e.count), eps);
-}
+  bool operator()(complex z) const {
+    if (e.kind == Element::Kind::circle) {
+      const double r2 = std::norm(z - e.c);
+      return r2 < outer2 && r2 > inner2;
+    }
+    return bernstein_rho((z - 0.5 * (e.a + e.b)) / (0.5 * (e.b - e.a))) < rho_crit;
+  }
+};
 
 std::span<const complex> node_span(const std::vector<complex>& v, const Element& e) {
   return {v.data() + e.begin, e.count};
@@ -59,13 +73,16 @@ NearLists find_near(const BoundaryMesh& mesh, std::span<const complex> targets, 
   tbb::parallel_for(std::size_t{0}, ne, [&](std::size_t i) {
     const Element& e = mesh.elements[i];
     const Zone zn = zone(e, eps);
+    const NearTest is_near(e, eps);
+    std::vector<std::uint8_t> own_listed(targets_are_nodes ? e.count : 0, 0);
     grid.for_each_within(zn.centre, zn.reach, [&](std::uint32_t t) {
       const bool own = targets_are_nodes && t >= e.begin && t < e.begin + e.count;
-      if (own || is_near(e, targets[t], eps)) hits[i].push_back(t);
+      if (own) own_listed[t - e.begin] = 1;
+      if (own || is_near(targets[t])) hits[i].push_back(t);
     });
-    if (targets_are_nodes)  // own nodes are always listed, even if the zone test missed one
-      for (std::uint32_t t = e.begin; t < e.begin + e.count; ++t)
-        if (std::find(hits[i].begin(), hits[i].end(), t) == hits[i].end()) hits[i].push_back(t);
+    // Own nodes are always listed, even if the zone test missed one.
+    for (std::uint32_t j = 0; j < own_listed.size(); ++j)
+      if (!own_listed[j]) hits[i].push_back(e.begin + j);
   });
   NearLists lists;
   lists.offset.assign(nt + 1, 0);
