@@ -8,7 +8,9 @@
 #include <cstdlib>
 #include <fstream>
 #include <iterator>
+#include <mrfluid/engine/serial_worker.hpp>
 #include <mrfluid/io/units.hpp>
+#include <optional>
 #include <sstream>
 
 #include "output_dir.hpp"
@@ -177,50 +179,67 @@ dynamics::Observables simulate(PreparedRun& run, spdlog::logger& log, const RunH
   using Clock = std::chrono::steady_clock;
   long checkpoint_step = sim.observables().step;
   Clock::time_point checkpoint_time = Clock::now();
-  // Outputs on disk first, then the checkpoint that says how far they go: a kill at any
-  // moment leaves a checkpoint whose outputs are all there (docs/output.md).
-  auto checkpoint = [&] {
+  long frames = long(trajectory.frames());  // as the file will hold them once written
+  // The checkpoint of the state now, copied in the solver's thread ...
+  auto checkpoint_of_now = [&] {
+    const RunTotals now{frames, whole_run(sim.observables()).wall_seconds,
+                        work_counters(add_work(sim.work(), before.counters))};
+    checkpoint_step = sim.observables().step;
+    checkpoint_time = Clock::now();
+    return make_checkpoint(sim, now, c.merged_config, run.case_file);
+  };
+  // ... and written after the outputs it counts: a kill at any moment leaves a
+  // checkpoint whose outputs are all there (docs/output.md).
+  auto write_checkpoint = [&](const io::Checkpoint& checkpoint) {
     trajectory.flush();
     sync_file(csv.path());
     sync_file(trajectory.path());
     write_sidecar(trajectory);
-    const RunTotals now{long(trajectory.frames()), whole_run(sim.observables()).wall_seconds,
-                        work_counters(add_work(sim.work(), before.counters))};
-    io::write_checkpoint(dir / "checkpoint.h5",
-                         make_checkpoint(sim, now, c.merged_config, run.case_file));
-    checkpoint_step = sim.observables().step;
-    checkpoint_time = Clock::now();
+    io::write_checkpoint(dir / "checkpoint.h5", checkpoint);
   };
   if (sim.observables().step == 0) {
     append_frame(trajectory, c, sim);  // the initial state, step 0
-    checkpoint();
+    ++frames;
+    write_checkpoint(checkpoint_of_now());
   } else {
     write_sidecar(trajectory);  // the frames after the checkpoint are gone
     log.info("continuing from step {}, t = {:.6g} {}", checkpoint_step, sim.observables().t * time,
              names.time);
   }
 
+  // Output never holds up the solver: each accepted step's observables, frame and
+  // checkpoint are copied here and written in order on the output thread
+  // (engine/serial_worker.hpp), while the next step is solved. A write that fails stops
+  // the run at its next step, with what was written before it intact.
+  engine::SerialWorker output;
   sim.run([&](const dynamics::Simulation& s, const dynamics::Observables& raw) {
     const dynamics::Observables o = whole_run(raw);
-    csv.append(o);
-    if (box) trajectory.append_observable("mu_eff", o.step, o.t * time, o.mu_eff);
     // The last state always; before the checkpoint that follows, so that no frame can
     // come after the checkpoint of the end.
-    if (o.step % c.output.every == 0 || s.done()) {
-      append_frame(trajectory, c, s);  // flushes the observable too
-    } else {
-      trajectory.flush();  // every step on disk: a crash keeps all but the step it hit
-    }
-    hooks.step(o);
+    std::optional<Frame> frame;
+    if (o.step % c.output.every == 0 || s.done()) frame = frame_of(c, s), ++frames;
     const double since = std::chrono::duration<double>(Clock::now() - checkpoint_time).count();
+    std::optional<io::Checkpoint> checkpoint;
     if (o.step - checkpoint_step >= c.output.checkpoint_every_steps ||
         since >= c.output.checkpoint_seconds)
-      checkpoint();
+      checkpoint = checkpoint_of_now();
+    output.post([&, o, frame = std::move(frame), checkpoint = std::move(checkpoint)] {
+      csv.append(o);
+      if (box) trajectory.append_observable("mu_eff", o.step, o.t * time, o.mu_eff);
+      if (frame)
+        append_frame(trajectory, *frame);  // flushes the observable too
+      else
+        trajectory.flush();  // every step on disk: a crash keeps all but the step it hit
+      if (checkpoint) write_checkpoint(*checkpoint);
+    });
+    hooks.step(o);
   });
+  output.drain();
   const dynamics::Observables last = whole_run(sim.observables());
-  if (trajectory.last_frame_step() != last.step) append_frame(trajectory, c, sim);
+  if (trajectory.last_frame_step() != last.step) append_frame(trajectory, c, sim), ++frames;
   record.frames = trajectory.frames();
-  checkpoint();  // complete: a --resume of this directory has nothing left to do
+  // Complete: a --resume of this directory has nothing left to do.
+  write_checkpoint(checkpoint_of_now());
   trajectory.close();
   hooks.finish(last);
 

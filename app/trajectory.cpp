@@ -25,14 +25,24 @@ io::H5mdHeader trajectory_header(const io::Case& c, std::string author) {
   return h;
 }
 
-void append_frame(io::H5mdWriter& out, const io::Case& c, const dynamics::Simulation& sim) {
+Frame frame_of(const io::Case& c, const dynamics::Simulation& sim) {
   const double length = io::length_unit(c), dipole = io::dipole_unit(c);
-  std::vector<io::H5mdWriter::Vec2> positions, dipoles;
+  Frame f;
+  f.step = sim.observables().step;
+  f.time = sim.observables().t * io::time_unit(c);
   for (const bem::Particle& p : sim.problem().particles)
-    positions.push_back({p.x * length, p.y * length});
-  for (const auto& [mx, my] : sim.dipoles()) dipoles.push_back({mx * dipole, my * dipole});
-  const dynamics::Observables& o = sim.observables();
-  out.append_frame(o.step, o.t * io::time_unit(c), positions, dipoles, sim.cluster_id());
+    f.positions.push_back({p.x * length, p.y * length});
+  for (const auto& [mx, my] : sim.dipoles()) f.dipoles.push_back({mx * dipole, my * dipole});
+  f.chain_ids.assign(sim.cluster_id().begin(), sim.cluster_id().end());
+  return f;
+}
+
+void append_frame(io::H5mdWriter& out, const Frame& f) {
+  out.append_frame(f.step, f.time, f.positions, f.dipoles, f.chain_ids);
+}
+
+void append_frame(io::H5mdWriter& out, const io::Case& c, const dynamics::Simulation& sim) {
+  append_frame(out, frame_of(c, sim));
 }
 
 void write_sidecar(const io::H5mdWriter& trajectory) {

@@ -6,6 +6,7 @@
 #include <mrfluid/io/config.hpp>
 #include <mrfluid/io/h5md_writer.hpp>
 #include <string>
+#include <vector>
 
 namespace mrf::app {
 
@@ -13,8 +14,19 @@ namespace mrf::app {
 /// "R"/"m", "H0 R^2"/"A m"), creator version and `author`.
 io::H5mdHeader trajectory_header(const io::Case& c, std::string author);
 
-/// Positions, dipoles and chain ids of the simulation's current state at its step and
-/// time. Flushes the file.
+/// One frame: positions, dipoles and chain ids of a simulation's state at its step and
+/// time, in the case's units. A copy, so that another thread can write it while the
+/// simulation goes on.
+struct Frame {
+  long step = 0;
+  double time = 0;
+  std::vector<io::H5mdWriter::Vec2> positions, dipoles;
+  std::vector<int> chain_ids;
+};
+Frame frame_of(const io::Case& c, const dynamics::Simulation& sim);
+
+/// Appends `frame`, or the simulation's current state. Flushes the file.
+void append_frame(io::H5mdWriter& out, const Frame& frame);
 void append_frame(io::H5mdWriter& out, const io::Case& c, const dynamics::Simulation& sim);
 
 /// (Re)writes trajectory.xmf beside `trajectory` from the frames the file holds now

@@ -21,6 +21,7 @@ mrfluid_test(test_task_graph engine/test_task_graph.cpp)
 mrfluid_test(test_fmm_schedule engine/test_fmm_schedule.cpp)
 mrfluid_test(test_fmm_accuracy engine/test_fmm_accuracy.cpp)
 mrfluid_test(test_fmm_edge_cases engine/test_fmm_edge_cases.cpp)
+mrfluid_test(test_serial_worker engine/test_serial_worker.cpp)
 
 mrfluid_test(test_bem_gmres bem/test_gmres.cpp)
 mrfluid_test(test_bem_layer_weights bem/test_layer_weights.cpp)
