@@ -21,7 +21,12 @@ mrfluid_test(test_task_graph engine/test_task_graph.cpp)
 mrfluid_test(test_fmm_schedule engine/test_fmm_schedule.cpp)
 mrfluid_test(test_fmm_accuracy engine/test_fmm_accuracy.cpp)
 mrfluid_test(test_fmm_edge_cases engine/test_fmm_edge_cases.cpp)
-mrfluid_test(test_serial_worker engine/test_serial_worker.cpp)
+# The output worker needs the engine alone, so that CI's ThreadSanitizer build
+# (scripts/test.sh) compiles little besides it.
+add_executable(test_serial_worker engine/test_serial_worker.cpp)
+target_link_libraries(test_serial_worker PRIVATE mrfluid::engine mrfluid_doctest_main
+                      mrfluid_settings)
+add_test(NAME test_serial_worker COMMAND test_serial_worker)
 
 mrfluid_test(test_bem_gmres bem/test_gmres.cpp)
 mrfluid_test(test_bem_layer_weights bem/test_layer_weights.cpp)
