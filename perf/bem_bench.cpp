@@ -59,7 +59,8 @@ int main(int argc, char** argv) {
   double accuracy = 1e-4, gap = 0.04, mu_r = 2000;
   unsigned seed = 1;
   double tolerance = 0, cluster_gap = 0, fraction = 0;
-  bool reference = false, no_mean_completion = false, no_cross_checks = false, no_relax = false;
+  bool reference = false, solve_only = false, no_mean_completion = false, no_cross_checks = false,
+       no_relax = false;
   std::string disc = "fourier", positions;
   int cluster_size = 8;
   std::size_t cluster_unknowns = 256;
@@ -94,6 +95,9 @@ int main(int argc, char** argv) {
                "solve without the mean-mode completion (to measure what it saves)");
   app.add_flag("--reference", reference,
                "also solve at accuracy/1000 (fourier) and report the force error against it");
+  app.add_flag("--solve-only", solve_only,
+               "skip the FMM evaluations the ratios are measured against, to profile the "
+               "solve alone (the ratios are then null)");
   CLI11_PARSE(app, argc, argv);
 
   auto problem = random_box(positions.empty() ? count : 0, gap, seed, mu_r, fraction);
@@ -121,6 +125,7 @@ int main(int argc, char** argv) {
     t0 = clock_type::now();
     last = solver.solve();
     solve.push_back(since(t0));
+    if (solve_only) continue;
     // One FMM evaluation of the same points with the same accuracy, for the ratio.
     const auto nodes = solver.nodes();
     std::vector<double> x(nodes.size()), y(nodes.size()), q(nodes.size(), 1.0), u(nodes.size());
@@ -132,7 +137,7 @@ int main(int argc, char** argv) {
     for (int k = 0; k < 3; ++k) fmm.evaluate({.charge = q}, u, g);
     fmm_eval.push_back(since(t0) / 3);
   }
-  const double t_solve = median(solve), t_fmm = median(fmm_eval);
+  const double t_solve = median(solve), t_fmm = solve_only ? NAN : median(fmm_eval);
   int nmin = 1 << 30, nmax = 0;
   for (int n : last.nodes_per_particle) nmin = std::min(nmin, n), nmax = std::max(nmax, n);
   nlohmann::json j{
