@@ -1,4 +1,5 @@
 #include <oneapi/tbb/blocked_range.h>
+#include <oneapi/tbb/parallel_for.h>
 #include <oneapi/tbb/parallel_reduce.h>
 
 #include <algorithm>
@@ -25,6 +26,47 @@ double norm(std::span<const double> a) {
 
 void axpy(double alpha, std::span<const double> x, std::span<double> y) {
   for (std::size_t i = 0; i < x.size(); ++i) y[i] += alpha * x[i];
+}
+
+// Rows per block of the Gram-Schmidt passes: a block of w and of every basis vector
+// stays in cache while it is used, and the fixed blocking makes the sums independent
+// of the thread count.
+constexpr std::size_t gs_block = 2048;
+
+// w -= V[0..k] h with h = V[0..k]^T w, twice ("twice is enough", Giraud, Langou &
+// Rozloznik 2005): classical Gram-Schmidt, repeated for the loss of orthogonality that
+// high-contrast, near-contact systems provoke, is as orthogonal as modified
+// Gram-Schmidt repeated and reads the basis in four sweeps per iteration instead of
+// 4(k + 1) sweeps of dot products and updates, each a reduction of its own.
+// Adds the coefficients of both passes to h.
+void orthogonalise(const std::vector<std::vector<double>>& V, int k, std::span<double> w,
+                   std::span<double> h) {
+  const std::size_t n = w.size(), blocks = (n + gs_block - 1) / gs_block;
+  const std::size_t cols = std::size_t(k) + 1;
+  std::vector<double> partial(blocks * cols), c(cols);
+  for (int pass = 0; pass < 2; ++pass) {
+    tbb::parallel_for(std::size_t{0}, blocks, [&](std::size_t blk) {
+      const std::size_t b = blk * gs_block, e = std::min(n, b + gs_block);
+      for (std::size_t i = 0; i < cols; ++i) {
+        const double* __restrict v = V[i].data();
+        double s = 0;
+        for (std::size_t r = b; r < e; ++r) s += v[r] * w[r];
+        partial[blk * cols + i] = s;
+      }
+    });
+    std::fill(c.begin(), c.end(), 0.0);
+    for (std::size_t blk = 0; blk < blocks; ++blk)  // in block order: deterministic
+      for (std::size_t i = 0; i < cols; ++i) c[i] += partial[blk * cols + i];
+    tbb::parallel_for(std::size_t{0}, blocks, [&](std::size_t blk) {
+      const std::size_t b = blk * gs_block, e = std::min(n, b + gs_block);
+      for (std::size_t i = 0; i < cols; ++i) {
+        const double* __restrict v = V[i].data();
+        const double ci = c[i];
+        for (std::size_t r = b; r < e; ++r) w[r] -= ci * v[r];
+      }
+    });
+    for (std::size_t i = 0; i < cols; ++i) h[i] += c[i];
+  }
 }
 
 }  // namespace
@@ -85,14 +127,9 @@ GmresResult gmres(const RelaxedMap& A, const LinearMap& precondition, std::span<
       result.slack.push_back(std::max(1.0, slack));
       A(z, V[k + 1], result.slack.back());
       ++result.products;
-      // Modified Gram-Schmidt, repeated once ("twice is enough") for the loss of
-      // orthogonality that high-contrast, near-contact systems provoke.
-      for (int pass = 0; pass < 2; ++pass)
-        for (int i = 0; i <= k; ++i) {
-          const double hij = dot(V[k + 1], V[i]);
-          h(i, k) = (pass ? h(i, k) : 0.0) + hij;
-          axpy(-hij, V[i], V[k + 1]);
-        }
+      std::span<double> column(&h(0, k), std::size_t(k) + 1);
+      std::fill(column.begin(), column.end(), 0.0);  // a restart reuses H
+      orthogonalise(V, k, V[k + 1], column);
       h(k + 1, k) = norm(V[k + 1]);
       if (h(k + 1, k) > 0)
         for (auto& v : V[k + 1]) v /= h(k + 1, k);
