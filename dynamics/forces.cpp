@@ -103,6 +103,13 @@ Contacts find_contacts(const bem::Problem& p, double gap_min, double contact, do
   return c;
 }
 
+Contacts step_contacts(const bem::Problem& p, double gap_min, double contact, double h,
+                       std::span<const Vec2> v_raw) {
+  std::vector<Vec2> drift(v_raw.begin(), v_raw.end());
+  project_velocities(p, find_contacts(p, gap_min, contact, 0, {}), drift);
+  return find_contacts(p, gap_min, contact, h, drift);
+}
+
 void project_velocities(const bem::Problem& p, const Contacts& c, std::span<Vec2> v) {
   if (c.pairs.empty() && c.walls.empty()) return;
   std::vector<ContactRow> rows;

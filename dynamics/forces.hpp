@@ -39,6 +39,14 @@ struct Contacts {
 Contacts find_contacts(const bem::Problem& p, double gap_min, double contact, double h,
                        std::span<const Vec2> v);
 
+/// The contacts for a step of length h from raw velocities (F_mag + F_rep): touching
+/// pairs and walls, plus the speculative ones judged from the velocities with the
+/// touching contacts projected out. In a jammed cluster the raw speeds are mostly
+/// contact pulls that the projection removes; judged from them, every pair within
+/// 2 h (v_k + v_l), tens of radii, would become a row.
+Contacts step_contacts(const bem::Problem& p, double gap_min, double contact, double h,
+                       std::span<const Vec2> v_raw);
+
 /// Hard-sphere rule on velocities: the nearest velocities (contact_projection.hpp) at
 /// which no contact closes in faster than it may, so particles in contact slide but do not
 /// close in (SPEC §4.3). Normals are taken at p.

@@ -190,12 +190,22 @@ const Observables& Simulation::step() {
   const DynamicsOptions& o = m.opt;
   const double floor = 1e-12 * o.t_end;
   bool rejected_this_step = false;
+  auto timed = [&](auto&& f) {  // the contact work outside the solves, for the time split
+    const auto t0 = clock_type::now();
+    f();
+    m.work.repulsion_and_projection +=
+        std::chrono::duration<double>(clock_type::now() - t0).count();
+  };
   while (true) {
     const double h = std::min(m.dt, o.t_end - m.t);
-    // Every stage of this attempt sees the contacts of this step length.
-    m.contacts = find_contacts(m.problem, o.gap_min, m.contact(), h, m.current.v_raw);
     std::vector<Vec2> k1 = m.current.v_raw;
-    project_velocities(m.problem, m.contacts, k1);
+    timed([&] {
+      // Every stage of this attempt sees the contacts of this step length.
+      // (Speculative contacts judged from the raw speeds made 48 562 rows for 1024
+      // particles in the 30 % case at 1.68 tau, and its projection minutes to factor.)
+      m.contacts = step_contacts(m.problem, o.gap_min, m.contact(), h, m.current.v_raw);
+      project_velocities(m.problem, m.contacts, k1);
+    });
     auto reject = [&](double factor, long& cause) {
       ++m.rejected, ++cause;
       rejected_this_step = true;
@@ -223,7 +233,8 @@ const Observables& Simulation::step() {
     // step is put back at gap_min, as a hard-sphere collision would stop it; an overshoot
     // of more than half the gap means the step was too long to trust the stages.
     if (min_gap(next) < o.gap_min) {
-      const double push = project_positions(next, o.gap_min);
+      double push = 0;
+      timed([&] { push = project_positions(next, o.gap_min); });
       // A projection that has not converged (a large cluster pressed together: the
       // seed's 30 % case left a gap of 0.0378 R at gap_min 0.04 R) does not count.
       if (push > std::max(o.tolerance, 0.5 * o.gap_min) || min_gap(next) < o.gap_min * (1 - 1e-9)) {

@@ -3,6 +3,7 @@
 // quadratic programme, on the jammed clusters where Gauss-Seidel alone stalls.
 #include <doctest/doctest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <mrfluid/dynamics/contact_projection.hpp>
 #include <mrfluid/dynamics/forces.hpp>
@@ -119,4 +120,57 @@ TEST_CASE("a long chain pushed into a wall: positions put back at gap_min") {
   CHECK(moved == doctest::Approx(40 * 0.01).epsilon(1e-6));
   for (int i = 0; i < 40; ++i)
     CHECK(p.particles[std::size_t(i)].y == doctest::Approx(1 + 0.04 + i * 2.04));
+}
+
+TEST_CASE("a step's speculative contacts follow the motion the touching contacts allow") {
+  // A jammed packing whose raw velocities pull every particle hard towards its centre
+  // (the contact pulls of a chained cluster, tens of R per tau), and one free particle
+  // falling onto it from 1 R above. Only the free particle is going anywhere.
+  auto p = packing(7, 12, 0.04);
+  double cx = 0, cy = 0;
+  for (const auto& q : p.particles) cx += q.x, cy += q.y;
+  cx /= double(p.particles.size()), cy /= double(p.particles.size());
+  std::vector<Vec2> v_raw;
+  for (const auto& q : p.particles) {
+    const double d = std::max(1e-9, std::hypot(cx - q.x, cy - q.y));
+    v_raw.push_back({50 * (cx - q.x) / d, 50 * (cy - q.y) / d});
+  }
+  const auto& top = p.particles[6 * 12 + 5];
+  p.Ly += 4;
+  p.particles.push_back({.x = top.x, .y = top.y + 3, .radius = 1, .mu_r = 2000});
+  v_raw.push_back({0, -30});
+  const std::size_t falling = p.particles.size() - 1, below = 6 * 12 + 5;
+  const double gap_min = 0.04, contact = 0.041, h = 0.05;
+
+  const auto touching = dynamics::find_contacts(p, gap_min, contact, 0, {});
+  const auto raw = dynamics::find_contacts(p, gap_min, contact, h, v_raw);
+  const auto step = dynamics::step_contacts(p, gap_min, contact, h, v_raw);
+  const std::size_t n_touching = touching.pairs.size() + touching.walls.size();
+  const std::size_t n_raw = raw.pairs.size() + raw.walls.size();
+  const std::size_t n_step = step.pairs.size() + step.walls.size();
+  MESSAGE("contact rows: touching " << n_touching << ", speculative from raw speeds " << n_raw
+                                    << ", from the projected ones " << n_step);
+  // Judged from the raw speeds, pairs up to 2 h (50 + 50) = 10 R apart become rows.
+  CHECK(n_raw > 4 * n_step);
+  // From the projected speeds: the touching contacts, and beyond them only rows of the
+  // falling particle, which 2 h 30 = 3 R can bring to the top row.
+  CHECK(step.walls.size() == touching.walls.size());
+  std::size_t extra = 0;
+  for (const auto& [k, l] : step.pairs)
+    if (k == falling || l == falling)
+      ++extra;
+    else
+      CHECK(std::find(touching.pairs.begin(), touching.pairs.end(), std::pair{k, l}) !=
+            touching.pairs.end());
+  CHECK(extra >= 1);
+  CHECK(extra <= 8);
+  // The falling particle may still close its gap to gap_min within the step, no further.
+  bool found = false;
+  for (std::size_t i = 0; i < step.pairs.size(); ++i) {
+    const auto [k, l] = step.pairs[i];
+    if (std::min(k, l) != below || std::max(k, l) != falling) continue;
+    found = true;
+    CHECK(step.pair_allow[i] == doctest::Approx((1.0 - gap_min) / h));
+  }
+  CHECK(found);
 }
