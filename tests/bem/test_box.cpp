@@ -266,3 +266,24 @@ TEST_CASE("GMRES iterations do not grow with the number of particles at a fixed 
   MESSAGE("GMRES iterations: 64 particles " << small << ", 512 particles " << large);
   CHECK(large <= small + 2);
 }
+
+TEST_CASE("1 and 2 threads give the same solve, bitwise") {
+  // Every reduction (FMM passes, dot products, Gram-Schmidt blocks, observables) is
+  // blocked independently of the thread count, so the results are too.
+  const auto p = random_box(60, 30, 20, 5);
+  Solver one(p, {.accuracy = 1e-4, .threads = 1});
+  Solver two(p, {.accuracy = 1e-4, .threads = 2});
+  const auto a = one.solve(), b = two.solve();
+  REQUIRE(a.unknowns == b.unknowns);
+  CHECK(a.gmres_iterations == b.gmres_iterations);
+  CHECK(a.residual == b.residual);
+  CHECK(*a.mu_eff == *b.mu_eff);
+  CHECK(*a.mu_eff_flux == *b.mu_eff_flux);
+  std::size_t differ = 0;
+  for (std::size_t t = 0; t < a.unknowns; ++t) differ += one.densities()[t] != two.densities()[t];
+  for (std::size_t k = 0; k < p.particles.size(); ++k)
+    for (int i = 0; i < 2; ++i)
+      differ +=
+          (a.forces[k][i] != b.forces[k][i]) + (a.forces_stress[k][i] != b.forces_stress[k][i]);
+  CHECK(differ == 0);
+}

@@ -134,3 +134,26 @@ TEST_CASE("the Lyapunov function L = W - U_rep never decreases beyond the step e
   CHECK(rise > 0);
   CHECK(worst_drop < 1e-2 * rise);
 }
+
+TEST_CASE("1 and 2 threads take the same steps to the same positions, bitwise") {
+  bem::Problem p{.domain = bem::Domain::box, .Lx = 16, .Ly = 10, .H0 = 1};
+  for (int i = 0; i < 4; ++i)
+    for (int j = 0; j < 3; ++j)
+      p.particles.push_back(
+          {.x = 2.5 + 3.6 * i + 0.3 * j, .y = 2 + 2.9 * j + 0.2 * i, .radius = 1, .mu_r = 2000});
+  const DynamicsOptions o{.t_end = 1, .gap_min = 0.04, .tolerance = 1e-2, .max_steps = 12};
+  bem::SolverOptions one = fast, two = fast;
+  one.threads = 1, two.threads = 2;
+  Simulation a(p, one, o), b(p, two, o);
+  a.run();
+  b.run();
+  CHECK(a.observables().step == b.observables().step);
+  CHECK(a.observables().rejected == b.observables().rejected);
+  CHECK(a.observables().t == b.observables().t);
+  CHECK(a.observables().mu_eff == b.observables().mu_eff);
+  std::size_t differ = 0;
+  for (std::size_t k = 0; k < p.particles.size(); ++k)
+    differ += (a.problem().particles[k].x != b.problem().particles[k].x) +
+              (a.problem().particles[k].y != b.problem().particles[k].y);
+  CHECK(differ == 0);
+}
