@@ -281,8 +281,11 @@ void Solver::Impl::observables(SolveResult& r) {
   const std::vector<complex>& grad_S = has_walls() && np ? grad : grad_full;
 
   // Gradients lose a digit or two more than potentials to the point rule near an
-  // element: the observables get a wider near zone than the matvec.
-  const NearLists near_obs = find_near(mesh, mesh.z, eps_near * eps_near, true);
+  // element: the observables get a wider near zone than the matvec, eps_near^1.5. The
+  // matvec's own zone moved the forces by 1-2 % of the accuracy (1024 chained particles
+  // at 1e-3, 1024 random at 1e-4); eps_near^1.5 by 1e-5 of it against the eps_near^2 used
+  // before, for fewer near pairs to correct (perf/RESULTS.md).
+  const NearLists near_obs = find_near(mesh, mesh.z, std::pow(eps_near, 1.5), true);
   // Circles: the interpolant's coefficients once per particle, then O(n) per target.
   std::vector<std::vector<complex>> coeff(M);
   tbb::parallel_for(std::size_t{0}, M, [&](std::size_t k) {
