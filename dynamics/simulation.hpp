@@ -80,8 +80,8 @@ class Simulation {
   struct Work {
     bem::SolveTimes solve;
     long solves = 0, gmres_iterations = 0;
-    double repulsion_and_projection =
-        0;  ///< seconds outside the solves: repulsion, contacts, projections
+    /// Seconds outside the solves: repulsion, contacts, projections.
+    double repulsion_and_projection = 0;
     /// Rejected attempts by cause: the error estimate above the tolerance; a stage that
     /// put a particle through another or a wall; a step that overshot gap_min too far.
     long rejected_error = 0, rejected_inadmissible = 0, rejected_overshoot = 0;
