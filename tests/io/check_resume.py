@@ -126,12 +126,14 @@ def check_kill(exe, case):
         assert not os.path.exists(os.path.join(out, "summary.json"))
         check_readable(out)
 
-        # Resume, kill the continued run too if it gives the chance, resume again.
+        # Resume, kill the continued run too if it gives the chance, resume again. When
+        # the continued run ends before its kill, it has finished the job itself: there is
+        # nothing left to resume, and the log below still shows that it continued.
         if kill_at_random(exe, ["--resume", out, "--threads", "2"], out, rng, log):
             check_readable(out)
             assert not os.path.exists(os.path.join(out, "summary.json"))
-        p = mrfluid(exe, "--resume", out, "--threads", "2")
-        assert "continuing from step" in p.stderr, p.stderr
+            p = mrfluid(exe, "--resume", out, "--threads", "2")
+            assert "continuing from step" in p.stderr, p.stderr
 
         steps, positions, mu = steps_and_positions(out)
         assert all(a < b for a, b in zip(steps, steps[1:])), steps
