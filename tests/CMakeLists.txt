@@ -47,4 +47,5 @@ add_test(NAME test_dynamics COMMAND test_dynamics "--test-case-exclude=random*,t
 add_test(NAME test_dynamics_random COMMAND test_dynamics "--test-case=random*")
 add_test(NAME test_dynamics_lyapunov COMMAND test_dynamics "--test-case=the Lyapunov*")
 mrfluid_test(test_relaxation_fit dynamics/test_relaxation_fit.cpp)
+mrfluid_test(test_dynamics_rkc dynamics/test_rkc.cpp)
 mrfluid_test(test_dynamics_contacts dynamics/test_contact_projection.cpp)
