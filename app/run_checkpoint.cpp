@@ -24,6 +24,8 @@ void each_counter(W& w, F&& f) {
   f("rejected.error", w.rejected_error);
   f("rejected.inadmissible_stage", w.rejected_inadmissible);
   f("rejected.overshoot", w.rejected_overshoot);
+  f("stiffness_solves", w.stiffness_solves);
+  f("steps_stabilized", w.steps_stabilized);
   f("preconditioner_blocks.factored", w.clusters_factored);
   f("preconditioner_blocks.reused", w.clusters_reused);
 }
@@ -57,6 +59,8 @@ io::Checkpoint make_checkpoint(const dynamics::Simulation& sim, const RunTotals&
   c.positions = std::move(s.positions);
   c.densities = std::move(s.densities);
   c.velocities = std::move(s.velocities);
+  c.stiffness = {s.stiffness.stabilized,  s.stiffness.rho,           s.stiffness.rho_step,
+                 s.stiffness.stiff_steps, s.stiffness.switched_step, std::move(s.stiffness.mode)};
   c.frames = totals.frames;
   c.wall_seconds = totals.wall_seconds;
   c.config = config;
@@ -74,6 +78,8 @@ dynamics::State saved_state(const io::Checkpoint& c) {
   s.positions = c.positions;
   s.densities = c.densities;
   s.velocities = c.velocities;
+  s.stiffness = {c.stiffness.stabilized,  c.stiffness.rho,           c.stiffness.rho_step,
+                 c.stiffness.stiff_steps, c.stiffness.switched_step, c.stiffness.mode};
   return s;
 }
 

@@ -32,6 +32,8 @@ nlohmann::json work_json(const dynamics::Simulation::Work& w) {
         {"inadmissible_stage", w.rejected_inadmissible},
         {"overshoot", w.rejected_overshoot}}},
       {"preconditioner_blocks", {{"factored", w.clusters_factored}, {"reused", w.clusters_reused}}},
+      {"stiffness_solves", w.stiffness_solves},
+      {"steps_stabilized", w.steps_stabilized},
       {"seconds", seconds}};
 }
 

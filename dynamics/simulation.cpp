@@ -1,10 +1,12 @@
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <limits>
 #include <mrfluid/bem/discretization.hpp>
 #include <mrfluid/bem/preconditioner.hpp>
 #include <mrfluid/dynamics/forces.hpp>
+#include <mrfluid/dynamics/rkc.hpp>
 #include <mrfluid/dynamics/simulation.hpp>
 #include <stdexcept>
 
@@ -116,6 +118,257 @@ struct Simulation::Impl {
     return e;
   }
 
+  // The contact work outside the solves, for the time split.
+  template <class F>
+  void timed(F&& f) const {
+    const auto t0 = clock_type::now();
+    f();
+    work.repulsion_and_projection += std::chrono::duration<double>(clock_type::now() - t0).count();
+  }
+
+  // One attempt at a step: either rejected (`cause`, and the factor for the next h) or
+  // the state at its end with its evaluation and the controller's factor for the next h.
+  struct Attempt {
+    long* cause = nullptr;
+    double factor = 1;
+    bem::Problem next;
+    Evaluation end;
+    double err = 0;                     ///< the error estimate, R
+    double stiffness = 0;               ///< Bogacki-Shampine: |f(y1) - f(Y3)| / |y1 - Y3|
+    std::vector<Vec2> stiff_direction;  ///< f(y1) - f(Y3), which the stiffest modes rule
+  };
+  Attempt rejected_by(long& cause, double factor) const {
+    Attempt a;
+    a.cause = &cause, a.factor = factor;
+    return a;
+  }
+
+  // The end of every attempt: the hard-sphere rule on positions (SPEC §4.3), then the
+  // evaluation there, started from `from` (extrapolated with `earlier`, `c`). A pair that
+  // closed in during the step is put back at gap_min, as a hard-sphere collision would
+  // stop it; an overshoot of more than half the gap means the step was too long to trust
+  // the stages.
+  Attempt end_of_step(bem::Problem next, const Evaluation& from, const Evaluation* earlier,
+                      double c) const {
+    if (min_gap(next) < opt.gap_min) {
+      double push = 0;
+      timed([&] { push = project_positions(next, opt.gap_min); });
+      // A projection that has not converged (a large cluster pressed together: the
+      // seed's 30 % case left a gap of 0.0378 R at gap_min 0.04 R) does not count.
+      if (push > std::max(opt.tolerance, 0.5 * opt.gap_min) ||
+          min_gap(next) < opt.gap_min * (1 - 1e-9))
+        return rejected_by(work.rejected_overshoot, 0.5);
+    }
+    Attempt a;
+    a.end = evaluate(next, from, true, earlier, c);
+    if (!a.end.ok) return rejected_by(work.rejected_inadmissible, 0.25);
+    a.next = std::move(next);
+    return a;
+  }
+
+  // The controller's verdict on an attempt's error estimate `err` (R) for a method whose
+  // local error is O(h^3): rejected above the tolerance, else the factor for the next h.
+  Attempt judged(Attempt a, double err) const {
+    const double factor = err > 0 ? 0.9 * std::cbrt(opt.tolerance / err) : 5.0;
+    if (err > opt.tolerance) {
+      Attempt r = rejected_by(work.rejected_error, std::clamp(factor, 0.2, 0.9));
+      r.stiffness = a.stiffness;
+      a = std::move(r);
+    } else {
+      a.factor = factor;
+    }
+    a.err = err;
+    return a;
+  }
+
+  Attempt attempt_bogacki_shampine(double h, const std::vector<Vec2>& k1) const {
+    // Each stage starts GMRES from the one before it, the nearest configuration solved.
+    const Evaluation s2 = evaluate(moved(problem, h, {{0.5, &k1}}), current, false);
+    if (!s2.ok) return rejected_by(work.rejected_inadmissible, 0.25);
+    // Stages at h/2, 3h/4 and h: from (0, h/2) to 3h/4 is c = 1/2, from (h/2, 3h/4) to
+    // h is c = 1.
+    const Evaluation s3 = evaluate(moved(problem, h, {{0.75, &s2.v}}), s2, false, &current, 0.5);
+    if (!s3.ok) return rejected_by(work.rejected_inadmissible, 0.25);
+    const bem::Problem y3 = moved(problem, h, {{0.75, &s2.v}});
+    Attempt a = end_of_step(moved(problem, h, {{b1, &k1}, {b2, &s2.v}, {b3, &s3.v}}), s3, &s2, 1.0);
+    if (a.cause) return a;
+    const auto& k4 = a.end.v;
+    double err = 0, dk = 0, dy = 0;
+    for (std::size_t k = 0; k < k1.size(); ++k) {
+      const double ex = h * (e1 * k1[k][0] + e2 * s2.v[k][0] + e3 * s3.v[k][0] + e4 * k4[k][0]);
+      const double ey = h * (e1 * k1[k][1] + e2 * s2.v[k][1] + e3 * s3.v[k][1] + e4 * k4[k][1]);
+      err = std::max(err, std::hypot(ex, ey));
+      // The last two stages are close in time, so their difference is ruled by the
+      // Jacobian's stiffest modes (Hairer & Wanner, IV.2): a free stiffness estimate.
+      dk += std::pow(k4[k][0] - s3.v[k][0], 2) + std::pow(k4[k][1] - s3.v[k][1], 2);
+      dy += std::pow(a.next.particles[k].x - y3.particles[k].x, 2) +
+            std::pow(a.next.particles[k].y - y3.particles[k].y, 2);
+    }
+    a.stiffness = dy > 0 ? std::sqrt(dk / dy) : 0;
+    a.stiff_direction.resize(k1.size());
+    for (std::size_t k = 0; k < k1.size(); ++k)
+      a.stiff_direction[k] = {k4[k][0] - s3.v[k][0], k4[k][1] - s3.v[k][1]};
+    return judged(std::move(a), err);
+  }
+
+  // RKC2 with s stages (dynamics/rkc.hpp). Each stage's solve starts from the stage
+  // before it, extrapolated in the stages' times c_j from the two before.
+  Attempt attempt_rkc2(double h, const std::vector<Vec2>& f0, int s) const {
+    const RkcScheme scheme = rkc2(s);
+    const std::size_t M = problem.particles.size();
+    std::vector<Vec2> y0(M), y_jm2(M), y_jm1(M), y_j(M);
+    for (std::size_t k = 0; k < M; ++k) y0[k] = {problem.particles[k].x, problem.particles[k].y};
+    const double mt1 = scheme.stages[0].mu_tilde;
+    for (std::size_t k = 0; k < M; ++k)
+      y_jm1[k] = {y0[k][0] + mt1 * h * f0[k][0], y0[k][1] + mt1 * h * f0[k][1]};
+    y_jm2 = y0;
+    auto at = [&](const std::vector<Vec2>& y) {
+      bem::Problem q = problem;
+      for (std::size_t k = 0; k < M; ++k) q.particles[k].x = y[k][0], q.particles[k].y = y[k][1];
+      return q;
+    };
+    // The solve at Y_{j-1} starts from the one at Y_{j-2}, extrapolated from Y_{j-3}.
+    auto c_of = [&](int i) { return i == 0 ? 0.0 : scheme.stages[i - 1].c; };
+    std::array<Evaluation, 3> ring;
+    const Evaluation* from = &current;
+    const Evaluation* earlier = nullptr;
+    auto extrapolation = [&](int i) {  // for the solve at Y_i
+      return earlier ? (c_of(i) - c_of(i - 1)) / (c_of(i - 1) - c_of(i - 2)) : 0.0;
+    };
+    for (int j = 2; j <= s; ++j) {
+      Evaluation& e = ring[j % 3];
+      e = evaluate(at(y_jm1), *from, false, earlier, extrapolation(j - 1));
+      if (!e.ok) return rejected_by(work.rejected_inadmissible, 0.25);
+      const RkcStage& st = scheme.stages[j - 1];
+      for (std::size_t k = 0; k < M; ++k)
+        for (int d = 0; d < 2; ++d)
+          y_j[k][d] = (1 - st.mu - st.nu) * y0[k][d] + st.mu * y_jm1[k][d] + st.nu * y_jm2[k][d] +
+                      st.mu_tilde * h * e.v[k][d] + st.gamma_tilde * h * f0[k][d];
+      std::swap(y_jm2, y_jm1), std::swap(y_jm1, y_j);
+      earlier = from, from = &e;
+    }
+    // y_jm1 is now Y_s.
+    const double c = extrapolation(s);
+    Attempt a = end_of_step(at(y_jm1), *from, earlier, c);
+    if (a.cause) return a;
+    // As for Bogacki-Shampine: the last two stages' difference measures the stiffest
+    // mode the step excited, which a power iteration on finite differences of 0.01 R can
+    // miss (a 6-particle chain: 14 / tau estimated, RKC2 held at 22 / tau).
+    double err = 0, dk = 0, dy = 0;
+    for (std::size_t k = 0; k < M; ++k)
+      for (int d = 0; d < 2; ++d) {
+        dk += std::pow(a.end.v[k][d] - from->v[k][d], 2);
+        dy += std::pow(y_jm1[k][d] - y_jm2[k][d], 2);
+      }
+    a.stiffness = dy > 0 ? std::sqrt(dk / dy) : 0;
+    for (std::size_t k = 0; k < M; ++k) {
+      const double ex = rkc2_error(y0[k][0], y_jm1[k][0], h, f0[k][0], a.end.v[k][0]);
+      const double ey = rkc2_error(y0[k][1], y_jm1[k][1], h, f0[k][1], a.end.v[k][1]);
+      err = std::max(err, std::hypot(ex, ey));
+    }
+    return judged(std::move(a), err);
+  }
+
+  // The spectral radius of the projected right-hand side's Jacobian at the step's start
+  // (its stable part: the most negative eigenvalue), by power iteration on finite
+  // differences, each one solve, started from the last estimate's mode, with a margin of
+  // rho_margin (Sommeijer et al. 1997), and no lower than `floor`. The displacement is
+  // 0.01 R at most: large against the solves' noise (accuracy x |F|, F up to a few
+  // hundred in chains), small against gap_min.
+  //
+  // A dominant eigenvalue may be positive: a pair about to close, whose approach speeds
+  // up as the gap shrinks. That mode limits accuracy, not stability, so the iteration is
+  // then shifted by it to find the most negative one.
+  double power_iteration(const std::vector<Vec2>& f0, std::vector<Vec2>& u, double shift,
+                         double& rayleigh) const {
+    const std::size_t M = problem.particles.size();
+    // The extreme eigenvalues often come as a pair of either sign and near magnitude (a
+    // chain's zig-zag against a pair about to close), between which the iterates swing:
+    // converged when every second iterate agrees, and the larger of the last two kept.
+    double lambda = 0, lambda_1 = 0, lambda_2 = 0, delta = 1e-2;
+    for (int it = 0; it < 12; ++it) {
+      double umax = 0;
+      for (const auto& x : u) umax = std::max(umax, std::hypot(x[0], x[1]));
+      if (!(umax > 0)) {  // no motion at all: any direction
+        for (std::size_t k = 0; k < M; ++k) u[k] = {1.0 + double(k % 3), 1.0 - double(k % 2)};
+        umax = 3;
+      }
+      std::vector<Vec2> d(M);
+      double dd = 0, du = 0;
+      for (std::size_t k = 0; k < M; ++k) d[k] = {delta * u[k][0] / umax, delta * u[k][1] / umax};
+      const Evaluation e = evaluate(moved(problem, 1, {{1, &d}}), current, false);
+      if (!e.ok) {
+        delta /= 2;
+        continue;
+      }
+      ++work.stiffness_solves;
+      double uu = 0;
+      for (std::size_t k = 0; k < M; ++k) {
+        u[k] = {e.v[k][0] - f0[k][0] - shift * d[k][0], e.v[k][1] - f0[k][1] - shift * d[k][1]};
+        dd += d[k][0] * d[k][0] + d[k][1] * d[k][1];
+        du += d[k][0] * u[k][0] + d[k][1] * u[k][1];
+        uu += u[k][0] * u[k][0] + u[k][1] * u[k][1];
+      }
+      lambda_2 = lambda_1, lambda_1 = lambda, lambda = std::sqrt(uu / dd);
+      rayleigh = du / dd;
+      if (it >= 2 && std::abs(lambda - lambda_2) <= 0.05 * lambda) break;
+    }
+    return std::max(lambda, lambda_1);
+  }
+  Stiffness stiff;
+  static constexpr long rho_every = 25;      // steps between estimates (Sommeijer et al.)
+  static constexpr double rho_margin = 1.2;  // on every estimate
+  static constexpr int max_stages = 64;      // beta = 2.7e3: longer steps are cut
+  static constexpr double bs3_limit = 2.5;   // Bogacki-Shampine's interval: [-2.51, 0]
+  static constexpr long stiff_steps_to_switch = 5;
+
+  // Whether this attempt takes RKC2, and its step h (which may change): Bogacki-Shampine
+  // steps held at its stability limit for a few steps in a row hand over to RKC2, which
+  // hands back when Bogacki-Shampine would be cheaper per unit time by a fifth. Its
+  // accuracy-limited steps are taken as twice RKC2's, whose error estimates came out 4-14
+  // times larger at equal h (the seed's 10 % case).
+  bool stabilized_step(double& h, const std::vector<Vec2>& f0) {
+    if (opt.integrator == Integrator::bogacki_shampine) return false;
+    if (opt.integrator == Integrator::adaptive && !stiff.stabilized) {
+      if (stiff.stiff_steps < stiff_steps_to_switch) return false;
+      // The first estimate no lower than what held Bogacki-Shampine's steps.
+      stiff.stabilized = true, stiff.stiff_steps = 0, stiff.switched_step = step;
+      estimate_rho(f0, stiff.rho);
+    }
+    stiff.stabilized = true;
+    if (stiff.rho_step < 0 || step - stiff.rho_step >= rho_every) estimate_rho(f0, 0);
+    h = std::min(h, rkc2(max_stages).beta / stiff.rho);
+    // Not back before rho_every steps: the first RKC2 steps are short while they damp
+    // the zig-zag that Bogacki-Shampine left at its stability limit (+-0.017 R in the
+    // seed's 10 % case at 142 tau), then grow ~1.3-fold a step.
+    if (opt.integrator == Integrator::adaptive && step - stiff.switched_step >= rho_every) {
+      const double cost_rkc2 = rkc2_stages(h * stiff.rho) / h;
+      const double cost_bs3 = 3 / std::min(2 * h, bs3_limit / stiff.rho);
+      if (cost_bs3 < 0.8 * cost_rkc2) {
+        stiff.stabilized = false;
+        h = std::min({2 * h, 0.9 * bs3_limit / stiff.rho, opt.t_end - t});
+        return false;
+      }
+    }
+    return true;
+  }
+
+  void estimate_rho(const std::vector<Vec2>& f0, double floor) {
+    const std::size_t M = problem.particles.size();
+    std::vector<Vec2> u = stiff.mode.size() == M ? stiff.mode : f0;
+    double rayleigh = 0;
+    const double top = power_iteration(f0, u, 0, rayleigh);
+    double stable = top;
+    if (rayleigh > 0.5 * top) {  // positive: shift it away
+      std::vector<Vec2> w = u;
+      const double most_negative = top - power_iteration(f0, w, top, rayleigh);
+      stable = std::max(-most_negative, 0.0);
+    }
+    stiff.rho = std::max({rho_margin * stable, floor, 1e-9});
+    stiff.mode = std::move(u);
+    stiff.rho_step = step;
+  }
+
   double energy(const Evaluation& e) const {
     // Co-energy W (SPEC §3.3): 1/2 mu_eff H0^2 |Omega0| in the box, -1/2 H0 sum m_y free.
     if (problem.domain == bem::Domain::box)
@@ -190,83 +443,70 @@ const Observables& Simulation::step() {
   const DynamicsOptions& o = m.opt;
   const double floor = 1e-12 * o.t_end;
   bool rejected_this_step = false;
-  auto timed = [&](auto&& f) {  // the contact work outside the solves, for the time split
-    const auto t0 = clock_type::now();
-    f();
-    m.work.repulsion_and_projection +=
-        std::chrono::duration<double>(clock_type::now() - t0).count();
-  };
   while (true) {
-    const double h = std::min(m.dt, o.t_end - m.t);
-    std::vector<Vec2> k1 = m.current.v_raw;
-    timed([&] {
-      // Every stage of this attempt sees the contacts of this step length.
-      // (Speculative contacts judged from the raw speeds made 48 562 rows for 1024
-      // particles in the 30 % case at 1.68 tau, and its projection minutes to factor.)
-      m.contacts = step_contacts(m.problem, o.gap_min, m.contact(), h, m.current.v_raw);
-      project_velocities(m.problem, m.contacts, k1);
-    });
-    auto reject = [&](double factor, long& cause) {
-      ++m.rejected, ++cause;
+    double h = std::min(m.dt, o.t_end - m.t);
+    std::vector<Vec2> k1;
+    auto contacts_for = [&](double step_length) {
+      m.timed([&] {
+        // Every stage of this attempt sees the contacts of this step length.
+        // (Speculative contacts judged from the raw speeds made 48 562 rows for 1024
+        // particles in the 30 % case at 1.68 tau, and its projection minutes to factor.)
+        m.contacts = step_contacts(m.problem, o.gap_min, m.contact(), step_length, m.current.v_raw);
+        k1 = m.current.v_raw;
+        project_velocities(m.problem, m.contacts, k1);
+      });
+    };
+    contacts_for(h);
+    const double h_asked = h;
+    const bool stabilized = m.stabilized_step(h, k1);
+    if (h != h_asked) contacts_for(h);
+    Impl::Attempt a = stabilized ? m.attempt_rkc2(h, k1, rkc2_stages(h * m.stiff.rho))
+                                 : m.attempt_bogacki_shampine(h, k1);
+    if (a.cause) {
+      ++m.rejected, ++*a.cause;
       rejected_this_step = true;
-      m.dt = h * factor;
+      m.dt = h * a.factor;
       if (m.dt < floor)
         throw std::runtime_error("time step fell below " + std::to_string(floor) +
                                  " at t = " + std::to_string(m.t));
-    };
-    // Each stage starts GMRES from the one before it, the nearest configuration solved.
-    const Evaluation s2 = m.evaluate(moved(m.problem, h, {{0.5, &k1}}), m.current, false);
-    if (!s2.ok) {
-      reject(0.25, m.work.rejected_inadmissible);
-      continue;
-    }
-    // Stages at h/2, 3h/4 and h: from (0, h/2) to 3h/4 is c = 1/2, from (h/2, 3h/4) to
-    // h is c = 1.
-    const Evaluation s3 =
-        m.evaluate(moved(m.problem, h, {{0.75, &s2.v}}), s2, false, &m.current, 0.5);
-    if (!s3.ok) {
-      reject(0.25, m.work.rejected_inadmissible);
-      continue;
-    }
-    bem::Problem next = moved(m.problem, h, {{b1, &k1}, {b2, &s2.v}, {b3, &s3.v}});
-    // The hard-sphere rule after the step (SPEC §4.3): a pair that closed in during the
-    // step is put back at gap_min, as a hard-sphere collision would stop it; an overshoot
-    // of more than half the gap means the step was too long to trust the stages.
-    if (min_gap(next) < o.gap_min) {
-      double push = 0;
-      timed([&] { push = project_positions(next, o.gap_min); });
-      // A projection that has not converged (a large cluster pressed together: the
-      // seed's 30 % case left a gap of 0.0378 R at gap_min 0.04 R) does not count.
-      if (push > std::max(o.tolerance, 0.5 * o.gap_min) || min_gap(next) < o.gap_min * (1 - 1e-9)) {
-        reject(0.5, m.work.rejected_overshoot);
-        continue;
+      // Rejected for its error while a mode beyond the interval's end ruled its last
+      // stages: a stiffness the estimate missed (a chain formed since), so more stages,
+      // rather than ever shorter steps (a cascade of rejections in the seed's 10 % case at
+      // 20 tau). At most 4-fold at a time: a contact switching between stages also makes
+      // a large ratio.
+      if (stabilized && a.cause == &m.work.rejected_error) {
+        const double reach = h * a.stiffness / rkc2(rkc2_stages(h * m.stiff.rho)).beta;
+        if (reach >= 0.7)
+          m.stiff.rho =
+              std::min(4 * m.stiff.rho, std::max(m.stiff.rho, Impl::rho_margin * a.stiffness));
       }
-    }
-    Evaluation s4 = m.evaluate(next, s3, true, &s2, 1.0);
-    if (!s4.ok) {
-      reject(0.25, m.work.rejected_inadmissible);
       continue;
     }
-    double err = 0;
-    for (std::size_t k = 0; k < next.particles.size(); ++k) {
-      const double ex = h * (e1 * k1[k][0] + e2 * s2.v[k][0] + e3 * s3.v[k][0] + e4 * s4.v[k][0]);
-      const double ey = h * (e1 * k1[k][1] + e2 * s2.v[k][1] + e3 * s3.v[k][1] + e4 * s4.v[k][1]);
-      err = std::max(err, std::hypot(ex, ey));
+    if (!stabilized && o.integrator == Integrator::adaptive) {
+      // At its stability limit: the first power iteration starts from the stiff mode.
+      const bool at_limit = h * a.stiffness >= 0.8 * Impl::bs3_limit;
+      m.stiff.stiff_steps = at_limit ? m.stiff.stiff_steps + 1 : 0;
+      if (at_limit)
+        m.stiff.mode = std::move(a.stiff_direction), m.stiff.rho = Impl::rho_margin * a.stiffness;
     }
-    const double factor = err > 0 ? 0.9 * std::cbrt(o.tolerance / err) : 5.0;
-    if (err > o.tolerance) {
-      reject(std::clamp(factor, 0.2, 0.9), m.work.rejected_error);
-      continue;
+    if (stabilized) {
+      ++m.work.steps_stabilized;
+      // Held near its interval's end by a mode stiffer than the estimate: raise it. Far
+      // beyond the end the ratio is a contact switching between stages, not a mode (it
+      // would have grown and been rejected).
+      const double reach = h * a.stiffness / rkc2(rkc2_stages(h * m.stiff.rho)).beta;
+      if (reach >= 0.7 && reach <= 1.2)
+        m.stiff.rho = std::max(m.stiff.rho, Impl::rho_margin * a.stiffness);
     }
     const bem::Problem before = m.problem;
-    m.problem = std::move(next);
-    m.current = std::move(s4);
+    m.problem = std::move(a.next);
+    m.current = std::move(a.end);
     m.t += h;
     ++m.step;
     // No growth right after a rejection (Hairer, Norsett & Wanner, II.4): growing again
     // at once made every other attempt fail in runs with a chain against a wall (170
     // particles to 6 tau: 340 -> 286 solves for the same trajectory).
-    m.dt = std::min(o.dt_max, h * std::clamp(factor, 0.2, rejected_this_step ? 1.0 : 5.0));
+    m.dt = std::min(o.dt_max, h * std::clamp(a.factor, 0.2, rejected_this_step ? 1.0 : 5.0));
     m.contacts = find_contacts(m.problem, o.gap_min, m.contact(), 0, {});
     m.observe(h, before);
     return m.obs;
@@ -302,7 +542,7 @@ const Simulation::Work& Simulation::work() const {
 
 State Simulation::state() const {
   const auto& m = *impl_;
-  State s{m.t, m.dt, m.step, m.rejected, {}, m.current.densities, m.current.v_raw};
+  State s{m.t, m.dt, m.step, m.rejected, {}, m.current.densities, m.current.v_raw, m.stiff};
   for (const auto& p : m.problem.particles) s.positions.push_back({p.x, p.y});
   return s;
 }
@@ -316,6 +556,7 @@ void Simulation::restore(const State& s) {
   for (std::size_t k = 0; k < s.positions.size(); ++k)
     m.problem.particles[k].x = s.positions[k][0], m.problem.particles[k].y = s.positions[k][1];
   m.t = s.t, m.dt = s.dt, m.step = s.step, m.rejected = s.rejected;
+  m.stiff = s.stiffness;
   m.contacts = find_contacts(m.problem, m.opt.gap_min, m.contact(), 0, {});
   // The saved densities are on the nodes this configuration discretizes to (the same
   // positions and solver options give the same mesh): the solve starts from them exactly.

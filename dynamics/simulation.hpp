@@ -16,7 +16,20 @@
 
 namespace mrf::dynamics {
 
+/// The time integrator (docs/dynamics.md, "Integrators").
+enum class Integrator {
+  /// Bogacki-Shampine while its steps are limited by accuracy; Runge-Kutta-Chebyshev 2
+  /// (dynamics/rkc.hpp) once they are held at its stability limit by stiff modes (chains
+  /// along the field), for as long as that is cheaper per unit time.
+  adaptive,
+  /// Bogacki-Shampine 3(2): third order, three solves a step, stable to h |lambda| < 2.5.
+  bogacki_shampine,
+  /// Runge-Kutta-Chebyshev 2 throughout, stages chosen from the stiffness.
+  rkc2,
+};
+
 struct DynamicsOptions {
+  Integrator integrator = Integrator::adaptive;
   double t_end = 100;       ///< reduced time (tau)
   double gap_min = 0.04;    ///< hard-sphere gap, in R (particle-particle and wall)
   double tolerance = 1e-3;  ///< local error per step, in R (max over particles)
@@ -46,6 +59,17 @@ struct Observables {
   double bond_orientation = 0;  ///< mean cos^2 of bonds against the field (1: all along)
 };
 
+/// What the integrator knows of the stiffness; a checkpoint carries it, so that a resumed
+/// run takes the same steps.
+struct Stiffness {
+  bool stabilized = false;      ///< stepping with RKC2 (else Bogacki-Shampine)
+  double rho = 0;               ///< bound on the stable part's spectral radius, 1/tau
+  long rho_step = -1;           ///< the step it was estimated at (-1: none yet)
+  long stiff_steps = 0;         ///< Bogacki-Shampine steps in a row at its stability limit
+  long switched_step = 0;       ///< the step RKC2 took over at
+  std::vector<bem::Vec2> mode;  ///< the last power iteration's vector
+};
+
 /// The state a checkpoint needs to continue exactly (with the configuration).
 struct State {
   double t = 0, dt = 0;
@@ -53,6 +77,7 @@ struct State {
   std::vector<bem::Vec2> positions;
   std::vector<double> densities;      ///< last solve's, for the warm start
   std::vector<bem::Vec2> velocities;  ///< at the state (first stage of the next step)
+  Stiffness stiffness;
 };
 
 class Simulation {
@@ -85,6 +110,9 @@ class Simulation {
     /// Rejected attempts by cause: the error estimate above the tolerance; a stage that
     /// put a particle through another or a wall; a step that overshot gap_min too far.
     long rejected_error = 0, rejected_inadmissible = 0, rejected_overshoot = 0;
+    /// Solves of the stiffness estimates (counted in `solves` too), and accepted steps
+    /// taken with RKC2.
+    long stiffness_solves = 0, steps_stabilized = 0;
     /// Preconditioner blocks factored, and those reused from the step's start.
     long clusters_factored = 0, clusters_reused = 0;
   };

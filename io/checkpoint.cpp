@@ -6,6 +6,9 @@
 //   positions         [N][2]  float64
 //   velocities        [N][2]  float64
 //   densities         [M]     float64
+//   stiffness         attributes stabilized (int32 0/1), rho (float64), rho_step,
+//                     stiff_steps, switched_step (int64); dataset mode [N][2] float64
+//                     where there is one (absent from older checkpoints: defaults)
 //   config            [bytes] uint8    the merged configuration, TOML text
 //   counters          attributes, one float64 each
 //
@@ -72,6 +75,14 @@ void write_file(const std::filesystem::path& file, const Checkpoint& c) {
   write_pairs(id, "velocities", c.velocities);
   h5::write_dataset(id, "densities", c.densities, {c.densities.size()});
   h5::write_text(id, "config", c.config);
+  const auto stiffness = h5::create_group(id, "stiffness");
+  const hid_t sid = stiffness.get();
+  h5::write_attribute(sid, "stabilized", c.stiffness.stabilized ? 1 : 0);
+  h5::write_attribute(sid, "rho", c.stiffness.rho);
+  h5::write_attribute(sid, "rho_step", static_cast<long long>(c.stiffness.rho_step));
+  h5::write_attribute(sid, "stiff_steps", static_cast<long long>(c.stiffness.stiff_steps));
+  h5::write_attribute(sid, "switched_step", static_cast<long long>(c.stiffness.switched_step));
+  if (!c.stiffness.mode.empty()) write_pairs(sid, "mode", c.stiffness.mode);
   const auto counters = h5::create_group(id, "counters");
   for (const auto& [name, value] : c.counters) h5::write_attribute(counters.get(), name, value);
   f.close("close");
@@ -98,6 +109,22 @@ Checkpoint read_file(const std::filesystem::path& file) {
   c.velocities = read_pairs(id, "velocities");
   c.densities = h5::read_doubles(id, "densities");
   c.config = h5::read_text(id, "config");
+  if (h5::exists(id, "stiffness")) {
+    const auto stiffness = h5::open_group(id, "stiffness");
+    const hid_t sid = stiffness.get();
+    c.stiffness.stabilized = h5::read_integer_attribute(sid, "stabilized") != 0;
+    c.stiffness.rho = h5::read_double_attribute(sid, "rho");
+    c.stiffness.rho_step = long(h5::read_integer_attribute(sid, "rho_step"));
+    c.stiffness.stiff_steps = long(h5::read_integer_attribute(sid, "stiff_steps"));
+    c.stiffness.switched_step = long(h5::read_integer_attribute(sid, "switched_step"));
+    if (h5::exists(sid, "mode")) c.stiffness.mode = read_pairs(sid, "mode");
+    if (!c.stiffness.mode.empty() && c.stiffness.mode.size() != c.positions.size())
+      throw std::runtime_error(std::to_string(c.stiffness.mode.size()) +
+                               " stiffness mode entries for " + std::to_string(c.positions.size()) +
+                               " positions");
+    if (c.stiffness.stabilized && !(c.stiffness.rho > 0))
+      throw std::runtime_error("stiffness: stabilized with rho " + std::to_string(c.stiffness.rho));
+  }
   const auto counters = h5::open_group(id, "counters");
   std::vector<std::string> names;
   h5::check(H5Aiterate2(

@@ -30,6 +30,14 @@ struct Checkpoint {
   std::vector<Vec2> positions;    ///< N centres
   std::vector<double> densities;  ///< the last solve's, the warm start of the next
   std::vector<Vec2> velocities;   ///< N: first stage of the next step (FSAL)
+  /// What the integrator knows of the stiffness (dynamics::Stiffness; absent from
+  /// checkpoints of mrfluid before 0.2: estimated afresh then).
+  struct Stiffness {
+    bool stabilized = false;  ///< stepping with RKC2
+    double rho = 0;           ///< spectral radius bound, 1/tau
+    long rho_step = -1, stiff_steps = 0, switched_step = 0;
+    std::vector<Vec2> mode;  ///< empty or N: the last power iteration's vector
+  } stiffness;
 
   // The outputs and the run.
   long frames = 0;          ///< trajectory frames written up to `step`

@@ -123,6 +123,10 @@ dynamics::DynamicsOptions build_dynamics_options(const CaseTable& t, const Scale
   o.gap_min = s.reduced(t, "dynamics.gap_min");
   o.tolerance = s.reduced(t, "dynamics.tolerance");
   o.dt_max = s.reduced(t, "dynamics.dt_max");
+  const std::string integrator = t.text("dynamics.integrator");
+  o.integrator = integrator == "rkc2"               ? dynamics::Integrator::rkc2
+                 : integrator == "bogacki-shampine" ? dynamics::Integrator::bogacki_shampine
+                                                    : dynamics::Integrator::adaptive;
   o.repulsion_A = s.reduced(t, "dynamics.repulsion_A");
   o.repulsion_beta = s.reduced(t, "dynamics.repulsion_beta");
   return o;

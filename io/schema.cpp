@@ -13,6 +13,8 @@ constexpr std::string_view kUnits[] = {"reduced", "si"};
 constexpr std::string_view kDomains[] = {"box", "free"};
 // Must match bem::parse_discretization (a test checks every name parses).
 constexpr std::string_view kDiscretizations[] = {"fourier", "panel"};
+// Must match dynamics::Integrator (io/config.cpp maps them).
+constexpr std::string_view kIntegrators[] = {"adaptive", "bogacki-shampine", "rkc2"};
 // The three ways of giving the particles; each excludes the other two.
 constexpr std::string_view kNotPositions[] = {"particles.file", "particles.count"};
 constexpr std::string_view kNotFile[] = {"particles.positions", "particles.count"};
@@ -146,6 +148,13 @@ const KeySpec kSchema[] = {
      .default_value = "1e-3",
      .meaning = "local error allowed per time step: the largest error of a particle's "
                 "displacement"},
+    {.path = "dynamics.integrator",
+     .type = string,
+     .default_value = R"("adaptive")",
+     .meaning = "\"adaptive\": Bogacki-Shampine 3(2), handing over to Runge-Kutta-Chebyshev 2 "
+                "while stiff chains hold its steps at their stability limit; "
+                "\"bogacki-shampine\" or \"rkc2\" throughout (docs/dynamics.md)",
+     .choices = kIntegrators},
     {.path = "dynamics.dt_max",
      .type = number,
      .dimension = Dimension::time,

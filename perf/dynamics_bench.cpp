@@ -22,13 +22,15 @@ int main(int argc, char** argv) {
   int cluster_size = 8;
   std::size_t cluster_unknowns = 256;
   double reuse_shift = 0.05, cluster_gap = 0;
-  std::string positions, save_state, restore_state;
+  std::string positions, save_state, restore_state, integrator = "adaptive";
   app.add_option("--count", count, "particles (seed: 170, 341, 511, 682, 1024)");
   app.add_option("--t-end", t_end, "simulated time, tau (0.09 s is 142 tau at Re = 1e-3)");
   app.add_option("--max-steps", max_steps, "stop after this many accepted steps");
   app.add_option("--threads", threads, "worker threads");
   app.add_option("--accuracy", accuracy, "force accuracy of each solve");
   app.add_option("--tolerance", tolerance, "local error per step, R");
+  app.add_option("--integrator", integrator, "adaptive (the default), bogacki-shampine or rkc2")
+      ->check(CLI::IsMember({"adaptive", "bogacki-shampine", "rkc2"}));
   app.add_option("--seed", seed, "placement seed");
   app.add_flag("--trace", trace, "one line per accepted step on stderr (t, dt, rejected, GMRES)");
   app.add_option(
@@ -58,17 +60,23 @@ int main(int argc, char** argv) {
       p.particles.push_back({.x = c[0], .y = c[1], .radius = 1, .mu_r = 2000});
   count = int(p.particles.size());
   const auto t0 = std::chrono::steady_clock::now();
-  mrf::dynamics::Simulation sim(p,
-                                {.accuracy = accuracy,
-                                 .cluster_gap = cluster_gap,
-                                 .cluster_size = cluster_size,
-                                 .cluster_unknowns = cluster_unknowns,
-                                 .cluster_reuse_shift = reuse_shift,
-                                 .threads = threads},
-                                {.t_end = t_end, .tolerance = tolerance, .max_steps = max_steps});
+  mrf::dynamics::Simulation sim(
+      p,
+      {.accuracy = accuracy,
+       .cluster_gap = cluster_gap,
+       .cluster_size = cluster_size,
+       .cluster_unknowns = cluster_unknowns,
+       .cluster_reuse_shift = reuse_shift,
+       .threads = threads},
+      {.integrator = integrator == "rkc2"       ? mrf::dynamics::Integrator::rkc2
+                     : integrator == "adaptive" ? mrf::dynamics::Integrator::adaptive
+                                                : mrf::dynamics::Integrator::bogacki_shampine,
+       .t_end = t_end,
+       .tolerance = tolerance,
+       .max_steps = max_steps});
   if (!restore_state.empty()) {
     const auto c = mrf::io::read_checkpoint(restore_state);
-    sim.restore({c.t, c.dt, c.step, c.rejected, c.positions, c.densities, c.velocities});
+    sim.restore({c.t, c.dt, c.step, c.rejected, c.positions, c.densities, c.velocities, {}});
   }
   sim.run([&](const mrf::dynamics::Simulation& s, const mrf::dynamics::Observables& o) {
     if (!save_state.empty()) {
@@ -82,6 +90,7 @@ int main(int argc, char** argv) {
     std::cerr << "step " << o.step << " t " << o.t << " dt " << o.dt << " rejected " << o.rejected
               << " (err " << s.work().rejected_error << " stage " << s.work().rejected_inadmissible
               << " overshoot " << s.work().rejected_overshoot << ") gmres " << o.gmres_iterations
+              << " rkc2 " << s.state().stiffness.stabilized << " rho " << s.state().stiffness.rho
               << " solves " << s.work().solves << " wall " << o.wall_seconds << " mu_eff "
               << o.mu_eff << " largest " << o.largest_cluster << '\n';
   });
@@ -93,6 +102,7 @@ int main(int argc, char** argv) {
       {"threads", threads},
       {"accuracy", accuracy},
       {"tolerance", tolerance},
+      {"integrator", integrator},
       {"cluster_gap", cluster_gap},
       {"cluster_size", cluster_size},
       {"cluster_unknowns", cluster_unknowns},
@@ -108,6 +118,8 @@ int main(int argc, char** argv) {
         {"overshoot", w.rejected_overshoot}}},
       {"preconditioner_blocks", {{"factored", w.clusters_factored}, {"reused", w.clusters_reused}}},
       {"solves", w.solves},
+      {"stiffness_solves", w.stiffness_solves},
+      {"steps_stabilized", w.steps_stabilized},
       {"gmres_iterations", w.gmres_iterations},
       {"seconds_per_step", wall / std::max(1L, o.step)},
       {"mu_eff", o.mu_eff},

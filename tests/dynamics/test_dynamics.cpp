@@ -3,9 +3,11 @@
 #include <doctest/doctest.h>
 
 #include <cmath>
+#include <memory>
 #include <mrfluid/dynamics/forces.hpp>
 #include <mrfluid/dynamics/simulation.hpp>
 #include <numbers>
+#include <tuple>
 
 using namespace mrf;
 using dynamics::DynamicsOptions;
@@ -86,17 +88,19 @@ TEST_CASE("random configurations: no gap below gap_min, no collapsing steps") {
   }
 }
 
-TEST_CASE("the integrator is third order (fixed steps, smooth 3-particle case)") {
-  // Far enough apart that no contact forms before t_end: a contact would make the
-  // right-hand side only piecewise smooth.
+// Errors of fixed-step runs with steps 0.4, 0.2 and 0.1 against steps of 0.025, on a smooth
+// 3-particle case: far enough apart that no contact forms before t_end (a contact would
+// make the right-hand side only piecewise smooth).
+std::vector<double> fixed_step_errors(dynamics::Integrator integrator) {
   bem::Problem p{.domain = bem::Domain::free_space,
                  .H0 = 1,
                  .particles = {{.x = 0, .y = 0, .radius = 1, .mu_r = 50},
                                {.x = 2.25, .y = 3.9, .radius = 1, .mu_r = 50},
                                {.x = -4.2, .y = 1.65, .radius = 1, .mu_r = 50}}};
   auto final_positions = [&](double h) {
-    Simulation s(p, {.accuracy = 1e-10, .threads = 2},
-                 {.t_end = 1.6, .tolerance = 1e9, .dt_max = h, .dt_initial = h});
+    Simulation s(
+        p, {.accuracy = 1e-10, .threads = 2},
+        {.integrator = integrator, .t_end = 1.6, .tolerance = 1e9, .dt_max = h, .dt_initial = h});
     s.run();
     return s.problem();
   };
@@ -110,11 +114,87 @@ TEST_CASE("the integrator is third order (fixed steps, smooth 3-particle case)")
                                  q.particles[k].y - ref.particles[k].y));
     err.push_back(e);
   }
-  for (std::size_t i = 1; i < err.size(); ++i) {
-    const double order = std::log2(err[i - 1] / err[i]);
-    CAPTURE(order);
-    CHECK(order > 2.6);
+  return err;
+}
+
+TEST_CASE("Bogacki-Shampine is third order, RKC2 second (fixed steps, smooth 3-particle case)") {
+  for (auto [integrator, order_min, order_max] :
+       {std::tuple{dynamics::Integrator::bogacki_shampine, 2.6, 3.6},
+        {dynamics::Integrator::rkc2, 1.8, 2.6}}) {
+    const auto err = fixed_step_errors(integrator);
+    for (std::size_t i = 1; i < err.size(); ++i) {
+      const double order = std::log2(err[i - 1] / err[i]);
+      CAPTURE(int(integrator));
+      CAPTURE(order);
+      CHECK(order > order_min);
+      CHECK(order < order_max);
+    }
   }
+}
+
+TEST_CASE("a stiff chain: the adaptive integrator hands over to RKC2 and saves solves") {
+  // Six particles in a zig-zag chain along the field: it closes to gap_min and straightens
+  // within about a tau, then should hold still; a zig-zag mode of eigenvalue ~ -14 / tau
+  // holds Bogacki-Shampine's steps at 2.5 / 14 = 0.18 tau. RKC2 steps at dt_max.
+  bem::Problem p{.domain = bem::Domain::free_space, .H0 = 1};
+  for (int i = 0; i < 6; ++i)
+    p.particles.push_back({.x = i % 2 ? 0.05 : -0.05, .y = 2.1 * i, .radius = 1, .mu_r = 2000});
+  auto run = [&](dynamics::Integrator integrator) {
+    auto s = std::make_unique<Simulation>(
+        p, bem::SolverOptions{.accuracy = 1e-3, .threads = 2},
+        DynamicsOptions{.integrator = integrator, .t_end = 30, .tolerance = 1e-2});
+    s->run([&](const Simulation&, const dynamics::Observables& o) {
+      CHECK(o.min_gap >= 0.04 * (1 - 1e-9));
+    });
+    return s;
+  };
+  const auto bs3 = run(dynamics::Integrator::bogacki_shampine);
+  const auto adaptive = run(dynamics::Integrator::adaptive);
+  CHECK(bs3->work().steps_stabilized == 0);
+  CHECK(adaptive->work().steps_stabilized > 0);
+  MESSAGE("solves: Bogacki-Shampine " << bs3->work().solves << ", adaptive "
+                                      << adaptive->work().solves << " ("
+                                      << adaptive->work().stiffness_solves << " for stiffness)");
+  CHECK(adaptive->work().solves < 0.6 * double(bs3->work().solves));
+  // RKC2 damps the zig-zag: the chain comes to rest. Bogacki-Shampine, held at its
+  // stability limit, keeps it swinging (gaps 0.0409-0.0411 R, 1/2 Vbar^2 ~ 5e-3 at t = 30).
+  CHECK(adaptive->observables().kinetic_energy < 1e-6);
+  double apart = 0;
+  for (std::size_t k = 0; k < p.particles.size(); ++k)
+    apart = std::max(
+        apart, std::hypot(adaptive->problem().particles[k].x - bs3->problem().particles[k].x,
+                          adaptive->problem().particles[k].y - bs3->problem().particles[k].y));
+  CHECK(apart < 1e-2);
+}
+
+TEST_CASE("a run restored from its state while on RKC2 takes the same steps, bitwise") {
+  bem::Problem p{.domain = bem::Domain::free_space, .H0 = 1};
+  for (int i = 0; i < 6; ++i)
+    p.particles.push_back({.x = i % 2 ? 0.05 : -0.05, .y = 2.1 * i, .radius = 1, .mu_r = 2000});
+  const DynamicsOptions o{.t_end = 30, .tolerance = 1e-2};
+  const bem::SolverOptions so{.accuracy = 1e-3, .threads = 2};
+  Simulation a(p, so, o);
+  // Stop 3 steps before the next estimate (every 25 steps), so that both runs make one.
+  auto before_estimate = [&] {
+    const auto st = a.state().stiffness;
+    return st.stabilized && st.rho_step >= 0 && a.observables().step - st.rho_step == 22;
+  };
+  while (!before_estimate()) a.step();
+  const dynamics::State saved = a.state();
+  CHECK(saved.stiffness.rho > 0);
+  CHECK(saved.stiffness.mode.size() == p.particles.size());
+  Simulation b(p, so, o);
+  b.restore(saved);
+  for (int i = 0; i < 8; ++i) a.step(), b.step();  // across a stiffness estimate
+  CHECK(a.observables().t == b.observables().t);
+  CHECK(b.state().stiffness.rho_step > saved.stiffness.rho_step);
+  CHECK(a.state().stiffness.rho == b.state().stiffness.rho);
+  CHECK(a.state().stiffness.rho_step == b.state().stiffness.rho_step);
+  std::size_t differ = 0;
+  for (std::size_t k = 0; k < p.particles.size(); ++k)
+    differ += (a.problem().particles[k].x != b.problem().particles[k].x) +
+              (a.problem().particles[k].y != b.problem().particles[k].y);
+  CHECK(differ == 0);
 }
 
 TEST_CASE("the Lyapunov function L = W - U_rep never decreases beyond the step error") {

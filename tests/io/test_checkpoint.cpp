@@ -54,6 +54,10 @@ Checkpoint sample(std::size_t particles, std::size_t densities) {
   c.config += "]\r\n";
   c.case_file = "/home/someone/cases/seed 5%.toml";
   c.counters = {{"solves", 1234}, {"seconds.gmres", 12.5}, {"seconds.matvec", 1e-9}};
+  c.stiffness.stabilized = true;
+  c.stiffness.rho = std::nextafter(167.5, 0.0);
+  c.stiffness.rho_step = 7500, c.stiffness.stiff_steps = 3, c.stiffness.switched_step = 7498;
+  for (std::size_t k = 0; k < particles; ++k) c.stiffness.mode.push_back({u(rng), -u(rng)});
   return c;
 }
 
@@ -91,6 +95,26 @@ TEST_CASE("checkpoint: every field comes back bitwise") {
   CHECK(r.config == c.config);
   CHECK(r.case_file == c.case_file);
   CHECK(r.counters == c.counters);
+  CHECK(r.stiffness.stabilized);
+  CHECK(same_bits(r.stiffness.rho, c.stiffness.rho));
+  CHECK(r.stiffness.rho_step == 7500);
+  CHECK(r.stiffness.stiff_steps == 3);
+  CHECK(r.stiffness.switched_step == 7498);
+  REQUIRE(r.stiffness.mode.size() == 5);
+  for (std::size_t k = 0; k < 5; ++k)
+    for (int i = 0; i < 2; ++i) CHECK(same_bits(r.stiffness.mode[k][i], c.stiffness.mode[k][i]));
+}
+
+TEST_CASE("checkpoint: without a stiffness mode, or before the integrator had one") {
+  TempDir dir;
+  const fs::path file = dir.path / "checkpoint.h5";
+  Checkpoint c = sample(3, 10);
+  c.stiffness = {};
+  mrf::io::write_checkpoint(file, c);
+  const Checkpoint r = mrf::io::read_checkpoint(file);
+  CHECK_FALSE(r.stiffness.stabilized);
+  CHECK(r.stiffness.rho_step == -1);
+  CHECK(r.stiffness.mode.empty());
 }
 
 TEST_CASE("checkpoint: a new checkpoint replaces the old one whole") {
@@ -101,7 +125,7 @@ TEST_CASE("checkpoint: a new checkpoint replaces the old one whole") {
   c.counters.clear();
   mrf::io::write_checkpoint(file, c);
   c.step = 5;
-  c.positions.resize(2), c.velocities.resize(2);
+  c.positions.resize(2), c.velocities.resize(2), c.stiffness.mode.resize(2);
   mrf::io::write_checkpoint(file, c);
   const Checkpoint r = mrf::io::read_checkpoint(file);
   CHECK(r.step == 5);
