@@ -60,7 +60,8 @@ io::Checkpoint make_checkpoint(const dynamics::Simulation& sim, const RunTotals&
   c.densities = std::move(s.densities);
   c.velocities = std::move(s.velocities);
   c.stiffness = {s.stiffness.stabilized,  s.stiffness.rho,           s.stiffness.rho_step,
-                 s.stiffness.stiff_steps, s.stiffness.switched_step, std::move(s.stiffness.mode)};
+                 s.stiffness.stiff_steps, s.stiffness.switched_step, std::move(s.stiffness.mode),
+                 s.stiffness.h_last,      s.stiffness.err_last};
   c.frames = totals.frames;
   c.wall_seconds = totals.wall_seconds;
   c.config = config;
@@ -79,7 +80,8 @@ dynamics::State saved_state(const io::Checkpoint& c) {
   s.densities = c.densities;
   s.velocities = c.velocities;
   s.stiffness = {c.stiffness.stabilized,  c.stiffness.rho,           c.stiffness.rho_step,
-                 c.stiffness.stiff_steps, c.stiffness.switched_step, c.stiffness.mode};
+                 c.stiffness.stiff_steps, c.stiffness.switched_step, c.stiffness.mode,
+                 c.stiffness.h_last,      c.stiffness.err_last};
   return s;
 }
 

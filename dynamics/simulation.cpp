@@ -506,7 +506,21 @@ const Observables& Simulation::step() {
     // No growth right after a rejection (Hairer, Norsett & Wanner, II.4): growing again
     // at once made every other attempt fail in runs with a chain against a wall (170
     // particles to 6 tau: 340 -> 286 solves for the same trajectory).
-    m.dt = std::min(o.dt_max, h * std::clamp(a.factor, 0.2, rejected_this_step ? 1.0 : 5.0));
+    double factor = a.factor;
+    if (stabilized) {
+      // RKC2's errors grow from step to step as a collision approaches (its error for
+      // positive eigenvalues, a pair accelerating towards contact, is far above
+      // Bogacki-Shampine's): each first attempt failed, 24 of 81 in the seed's 10 % case
+      // from 20 tau. Gustafsson's predictive controller (Hairer & Wanner IV.8, as in
+      // RADAU5 and Sommeijer et al.'s RKC) extrapolates that growth; the smaller step wins.
+      if (m.stiff.err_last > 0 && a.err > 0)
+        factor =
+            std::min(factor, a.factor * (h / m.stiff.h_last) * std::cbrt(m.stiff.err_last / a.err));
+      m.stiff.h_last = h, m.stiff.err_last = a.err;
+    } else {
+      m.stiff.h_last = m.stiff.err_last = 0;
+    }
+    m.dt = std::min(o.dt_max, h * std::clamp(factor, 0.2, rejected_this_step ? 1.0 : 5.0));
     m.contacts = find_contacts(m.problem, o.gap_min, m.contact(), 0, {});
     m.observe(h, before);
     return m.obs;

@@ -68,6 +68,9 @@ struct Stiffness {
   long stiff_steps = 0;         ///< Bogacki-Shampine steps in a row at its stability limit
   long switched_step = 0;       ///< the step RKC2 took over at
   std::vector<bem::Vec2> mode;  ///< the last power iteration's vector
+  /// The last accepted RKC2 step and its error estimate (0: none since the hand-over),
+  /// for the predictive step-size controller.
+  double h_last = 0, err_last = 0;
 };
 
 /// The state a checkpoint needs to continue exactly (with the configuration).

@@ -7,7 +7,8 @@
 //   velocities        [N][2]  float64
 //   densities         [M]     float64
 //   stiffness         attributes stabilized (int32 0/1), rho (float64), rho_step,
-//                     stiff_steps, switched_step (int64); dataset mode [N][2] float64
+//                     stiff_steps, switched_step (int64), h_last, err_last (float64);
+//                     dataset mode [N][2] float64
 //                     where there is one (absent from older checkpoints: defaults)
 //   config            [bytes] uint8    the merged configuration, TOML text
 //   counters          attributes, one float64 each
@@ -82,6 +83,8 @@ void write_file(const std::filesystem::path& file, const Checkpoint& c) {
   h5::write_attribute(sid, "rho_step", static_cast<long long>(c.stiffness.rho_step));
   h5::write_attribute(sid, "stiff_steps", static_cast<long long>(c.stiffness.stiff_steps));
   h5::write_attribute(sid, "switched_step", static_cast<long long>(c.stiffness.switched_step));
+  h5::write_attribute(sid, "h_last", c.stiffness.h_last);
+  h5::write_attribute(sid, "err_last", c.stiffness.err_last);
   if (!c.stiffness.mode.empty()) write_pairs(sid, "mode", c.stiffness.mode);
   const auto counters = h5::create_group(id, "counters");
   for (const auto& [name, value] : c.counters) h5::write_attribute(counters.get(), name, value);
@@ -117,6 +120,8 @@ Checkpoint read_file(const std::filesystem::path& file) {
     c.stiffness.rho_step = long(h5::read_integer_attribute(sid, "rho_step"));
     c.stiffness.stiff_steps = long(h5::read_integer_attribute(sid, "stiff_steps"));
     c.stiffness.switched_step = long(h5::read_integer_attribute(sid, "switched_step"));
+    c.stiffness.h_last = h5::read_double_attribute(sid, "h_last");
+    c.stiffness.err_last = h5::read_double_attribute(sid, "err_last");
     if (h5::exists(sid, "mode")) c.stiffness.mode = read_pairs(sid, "mode");
     if (!c.stiffness.mode.empty() && c.stiffness.mode.size() != c.positions.size())
       throw std::runtime_error(std::to_string(c.stiffness.mode.size()) +

@@ -58,6 +58,7 @@ Checkpoint sample(std::size_t particles, std::size_t densities) {
   c.stiffness.rho = std::nextafter(167.5, 0.0);
   c.stiffness.rho_step = 7500, c.stiffness.stiff_steps = 3, c.stiffness.switched_step = 7498;
   for (std::size_t k = 0; k < particles; ++k) c.stiffness.mode.push_back({u(rng), -u(rng)});
+  c.stiffness.h_last = 0.1 / 3, c.stiffness.err_last = std::nextafter(2e-3, 1.0);
   return c;
 }
 
@@ -100,6 +101,8 @@ TEST_CASE("checkpoint: every field comes back bitwise") {
   CHECK(r.stiffness.rho_step == 7500);
   CHECK(r.stiffness.stiff_steps == 3);
   CHECK(r.stiffness.switched_step == 7498);
+  CHECK(same_bits(r.stiffness.h_last, c.stiffness.h_last));
+  CHECK(same_bits(r.stiffness.err_last, c.stiffness.err_last));
   REQUIRE(r.stiffness.mode.size() == 5);
   for (std::size_t k = 0; k < 5; ++k)
     for (int i = 0; i < 2; ++i) CHECK(same_bits(r.stiffness.mode[k][i], c.stiffness.mode[k][i]));
