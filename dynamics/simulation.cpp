@@ -43,6 +43,26 @@ bem::Problem moved(const bem::Problem& p, double h,
   return q;
 }
 
+std::vector<Vec2> centres(const bem::Problem& p) {
+  std::vector<Vec2> y(p.particles.size());
+  for (std::size_t k = 0; k < y.size(); ++k) y[k] = {p.particles[k].x, p.particles[k].y};
+  return y;
+}
+
+// |f_b - f_a| / |y_b - y_a| over all particles, for two stages close in time: their
+// difference is ruled by the Jacobian's stiffest modes excited (Hairer & Wanner, IV.2),
+// a stiffness estimate at no cost.
+double stage_stiffness(const std::vector<Vec2>& f_a, const std::vector<Vec2>& f_b,
+                       const std::vector<Vec2>& y_a, const std::vector<Vec2>& y_b) {
+  double df = 0, dy = 0;
+  for (std::size_t k = 0; k < f_a.size(); ++k)
+    for (int d = 0; d < 2; ++d) {
+      df += std::pow(f_b[k][d] - f_a[k][d], 2);
+      dy += std::pow(y_b[k][d] - y_a[k][d], 2);
+    }
+  return dy > 0 ? std::sqrt(df / dy) : 0;
+}
+
 }  // namespace
 
 struct Simulation::Impl {
@@ -134,7 +154,8 @@ struct Simulation::Impl {
     bem::Problem next;
     Evaluation end;
     double err = 0;                     ///< the error estimate, R
-    double stiffness = 0;               ///< Bogacki-Shampine: |f(y1) - f(Y3)| / |y1 - Y3|
+    double stiffness = 0;               ///< stage_stiffness of the last two stages
+    double beta = 0;                    ///< RKC2: the scheme's stability interval
     std::vector<Vec2> stiff_direction;  ///< f(y1) - f(Y3), which the stiffest modes rule
   };
   Attempt rejected_by(long& cause, double factor) const {
@@ -172,7 +193,7 @@ struct Simulation::Impl {
     const double factor = err > 0 ? 0.9 * std::cbrt(opt.tolerance / err) : 5.0;
     if (err > opt.tolerance) {
       Attempt r = rejected_by(work.rejected_error, std::clamp(factor, 0.2, 0.9));
-      r.stiffness = a.stiffness;
+      r.stiffness = a.stiffness, r.beta = a.beta;
       a = std::move(r);
     } else {
       a.factor = factor;
@@ -187,24 +208,20 @@ struct Simulation::Impl {
     if (!s2.ok) return rejected_by(work.rejected_inadmissible, 0.25);
     // Stages at h/2, 3h/4 and h: from (0, h/2) to 3h/4 is c = 1/2, from (h/2, 3h/4) to
     // h is c = 1.
-    const Evaluation s3 = evaluate(moved(problem, h, {{0.75, &s2.v}}), s2, false, &current, 0.5);
-    if (!s3.ok) return rejected_by(work.rejected_inadmissible, 0.25);
     const bem::Problem y3 = moved(problem, h, {{0.75, &s2.v}});
+    const Evaluation s3 = evaluate(y3, s2, false, &current, 0.5);
+    if (!s3.ok) return rejected_by(work.rejected_inadmissible, 0.25);
     Attempt a = end_of_step(moved(problem, h, {{b1, &k1}, {b2, &s2.v}, {b3, &s3.v}}), s3, &s2, 1.0);
     if (a.cause) return a;
     const auto& k4 = a.end.v;
-    double err = 0, dk = 0, dy = 0;
+    double err = 0;
     for (std::size_t k = 0; k < k1.size(); ++k) {
       const double ex = h * (e1 * k1[k][0] + e2 * s2.v[k][0] + e3 * s3.v[k][0] + e4 * k4[k][0]);
       const double ey = h * (e1 * k1[k][1] + e2 * s2.v[k][1] + e3 * s3.v[k][1] + e4 * k4[k][1]);
       err = std::max(err, std::hypot(ex, ey));
-      // The last two stages are close in time, so their difference is ruled by the
-      // Jacobian's stiffest modes (Hairer & Wanner, IV.2): a free stiffness estimate.
-      dk += std::pow(k4[k][0] - s3.v[k][0], 2) + std::pow(k4[k][1] - s3.v[k][1], 2);
-      dy += std::pow(a.next.particles[k].x - y3.particles[k].x, 2) +
-            std::pow(a.next.particles[k].y - y3.particles[k].y, 2);
     }
-    a.stiffness = dy > 0 ? std::sqrt(dk / dy) : 0;
+    // The last two stages are a quarter step apart.
+    a.stiffness = stage_stiffness(s3.v, k4, centres(y3), centres(a.next));
     a.stiff_direction.resize(k1.size());
     for (std::size_t k = 0; k < k1.size(); ++k)
       a.stiff_direction[k] = {k4[k][0] - s3.v[k][0], k4[k][1] - s3.v[k][1]};
@@ -216,8 +233,8 @@ struct Simulation::Impl {
   Attempt attempt_rkc2(double h, const std::vector<Vec2>& f0, int s) const {
     const RkcScheme scheme = rkc2(s);
     const std::size_t M = problem.particles.size();
-    std::vector<Vec2> y0(M), y_jm2(M), y_jm1(M), y_j(M);
-    for (std::size_t k = 0; k < M; ++k) y0[k] = {problem.particles[k].x, problem.particles[k].y};
+    const std::vector<Vec2> y0 = centres(problem);
+    std::vector<Vec2> y_jm2(M), y_jm1(M), y_j(M);
     const double mt1 = scheme.stages[0].mu_tilde;
     for (std::size_t k = 0; k < M; ++k)
       y_jm1[k] = {y0[k][0] + mt1 * h * f0[k][0], y0[k][1] + mt1 * h * f0[k][1]};
@@ -254,13 +271,9 @@ struct Simulation::Impl {
     // As for Bogacki-Shampine: the last two stages' difference measures the stiffest
     // mode the step excited, which a power iteration on finite differences of 0.01 R can
     // miss (a 6-particle chain: 14 / tau estimated, RKC2 held at 22 / tau).
-    double err = 0, dk = 0, dy = 0;
-    for (std::size_t k = 0; k < M; ++k)
-      for (int d = 0; d < 2; ++d) {
-        dk += std::pow(a.end.v[k][d] - from->v[k][d], 2);
-        dy += std::pow(y_jm1[k][d] - y_jm2[k][d], 2);
-      }
-    a.stiffness = dy > 0 ? std::sqrt(dk / dy) : 0;
+    a.stiffness = stage_stiffness(from->v, a.end.v, y_jm2, y_jm1);
+    a.beta = scheme.beta;
+    double err = 0;
     for (std::size_t k = 0; k < M; ++k) {
       const double ex = rkc2_error(y0[k][0], y_jm1[k][0], h, f0[k][0], a.end.v[k][0]);
       const double ey = rkc2_error(y0[k][1], y_jm1[k][1], h, f0[k][1], a.end.v[k][1]);
@@ -351,6 +364,23 @@ struct Simulation::Impl {
       }
     }
     return true;
+  }
+
+  // RKC2's last two stages showed a mode near or beyond its interval's end (h times their
+  // stage_stiffness at 0.7 beta or more): raise the bound to it.
+  // - Accepted: held near the end by a mode stiffer than the estimate. Far beyond the end
+  //   (1.2 beta) the ratio is a contact switching between stages, not a mode: that would
+  //   have grown and been rejected.
+  // - Rejected for its error: a stiffness the estimate missed (a chain formed since), so
+  //   more stages rather than ever shorter steps (a cascade of rejections in the seed's
+  //   10 % case at 20 tau); at most 4-fold at a time, since a contact switching between
+  //   stages also makes a large ratio.
+  void raise_rho(double h, const Attempt& a, bool was_rejected) {
+    if (!(a.beta > 0)) return;
+    const double reach = h * a.stiffness / a.beta;
+    if (reach < 0.7 || (!was_rejected && reach > 1.2)) return;
+    const double raised = std::max(stiff.rho, rho_margin * a.stiffness);
+    stiff.rho = was_rejected ? std::min(4 * stiff.rho, raised) : raised;
   }
 
   void estimate_rho(const std::vector<Vec2>& f0, double floor) {
@@ -469,17 +499,7 @@ const Observables& Simulation::step() {
       if (m.dt < floor)
         throw std::runtime_error("time step fell below " + std::to_string(floor) +
                                  " at t = " + std::to_string(m.t));
-      // Rejected for its error while a mode beyond the interval's end ruled its last
-      // stages: a stiffness the estimate missed (a chain formed since), so more stages,
-      // rather than ever shorter steps (a cascade of rejections in the seed's 10 % case at
-      // 20 tau). At most 4-fold at a time: a contact switching between stages also makes
-      // a large ratio.
-      if (stabilized && a.cause == &m.work.rejected_error) {
-        const double reach = h * a.stiffness / rkc2(rkc2_stages(h * m.stiff.rho)).beta;
-        if (reach >= 0.7)
-          m.stiff.rho =
-              std::min(4 * m.stiff.rho, std::max(m.stiff.rho, Impl::rho_margin * a.stiffness));
-      }
+      if (stabilized && a.cause == &m.work.rejected_error) m.raise_rho(h, a, true);
       continue;
     }
     if (!stabilized && o.integrator == Integrator::adaptive) {
@@ -491,12 +511,7 @@ const Observables& Simulation::step() {
     }
     if (stabilized) {
       ++m.work.steps_stabilized;
-      // Held near its interval's end by a mode stiffer than the estimate: raise it. Far
-      // beyond the end the ratio is a contact switching between stages, not a mode (it
-      // would have grown and been rejected).
-      const double reach = h * a.stiffness / rkc2(rkc2_stages(h * m.stiff.rho)).beta;
-      if (reach >= 0.7 && reach <= 1.2)
-        m.stiff.rho = std::max(m.stiff.rho, Impl::rho_margin * a.stiffness);
+      m.raise_rho(h, a, false);
     }
     const bem::Problem before = m.problem;
     m.problem = std::move(a.next);

@@ -76,7 +76,16 @@ int main(int argc, char** argv) {
        .max_steps = max_steps});
   if (!restore_state.empty()) {
     const auto c = mrf::io::read_checkpoint(restore_state);
-    sim.restore({c.t, c.dt, c.step, c.rejected, c.positions, c.densities, c.velocities, {}});
+    const auto& k = c.stiffness;
+    sim.restore({c.t,
+                 c.dt,
+                 c.step,
+                 c.rejected,
+                 c.positions,
+                 c.densities,
+                 c.velocities,
+                 {k.stabilized, k.rho, k.rho_step, k.stiff_steps, k.switched_step, k.mode, k.h_last,
+                  k.err_last}});
   }
   sim.run([&](const mrf::dynamics::Simulation& s, const mrf::dynamics::Observables& o) {
     if (!save_state.empty()) {
@@ -84,15 +93,19 @@ int main(int argc, char** argv) {
       mrf::io::Checkpoint c;
       c.step = st.step, c.rejected = st.rejected, c.t = st.t, c.dt = st.dt, c.frames = 1;
       c.positions = st.positions, c.densities = st.densities, c.velocities = st.velocities;
+      const auto& k = st.stiffness;
+      c.stiffness = {k.stabilized,    k.rho,  k.rho_step, k.stiff_steps,
+                     k.switched_step, k.mode, k.h_last,   k.err_last};
       mrf::io::write_checkpoint(save_state, c);
     }
     if (!trace) return;
+    const auto stiffness = s.state().stiffness;
     std::cerr << "step " << o.step << " t " << o.t << " dt " << o.dt << " rejected " << o.rejected
               << " (err " << s.work().rejected_error << " stage " << s.work().rejected_inadmissible
               << " overshoot " << s.work().rejected_overshoot << ") gmres " << o.gmres_iterations
-              << " rkc2 " << s.state().stiffness.stabilized << " rho " << s.state().stiffness.rho
-              << " solves " << s.work().solves << " wall " << o.wall_seconds << " mu_eff "
-              << o.mu_eff << " largest " << o.largest_cluster << '\n';
+              << " rkc2 " << stiffness.stabilized << " rho " << stiffness.rho << " solves "
+              << s.work().solves << " wall " << o.wall_seconds << " mu_eff " << o.mu_eff
+              << " largest " << o.largest_cluster << '\n';
   });
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   const auto& o = sim.observables();
