@@ -83,7 +83,8 @@ def steps_and_positions(out):
 def kill_at_random(exe, args, out, rng, log):
     """Starts `mrfluid run args`, waits for a few accepted steps, waits a random moment
     more and kills it with SIGKILL. Returns False if the run ended first (nothing to kill:
-    the caller retries with other draws)."""
+    the caller retries with other draws), and also if the kill came after the run had
+    written its summary, its last act before exiting: that run had finished."""
     min_rows = rng.randint(1, 5)
     delay = rng.uniform(0.0, 1.0)
     with open(log, "ab") as err:
@@ -101,7 +102,7 @@ def kill_at_random(exe, args, out, rng, log):
         p.send_signal(signal.SIGKILL)
         p.wait()
         sys.stderr.write(f"killed after {accepted_rows(out)} rows (+{delay:.2f} s)\n")
-        return True
+        return not os.path.exists(os.path.join(out, "summary.json"))
     finally:
         if p.poll() is None:
             p.kill()
