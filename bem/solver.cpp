@@ -57,6 +57,17 @@ struct Solver::Impl {
 
   bool has_walls() const { return mesh.size() > mesh.particle_nodes; }
 
+  // The matvec reads the gradient on the particles and the potential on the walls (SPEC
+  // §2.2); the flux form of mu_eff reads the gradient on the walls too (§3.2).
+  void fmm_outputs(bool wall_gradient) {
+    const std::size_t np = mesh.particle_nodes, n = mesh.size();
+    std::vector<std::uint8_t> want(n, FmmEvaluator::gradient_output);
+    const std::uint8_t wall =
+        FmmEvaluator::potential_output | (wall_gradient ? FmmEvaluator::gradient_output : 0);
+    std::fill(want.begin() + std::ptrdiff_t(np), want.end(), wall);
+    fmm->outputs_at(want);
+  }
+
   // FMM strengths of the densities u (SPEC §2.3): a single layer is a charge
   // ds eta / 2 pi, a double layer a dipole -nu ds xi / 2 pi.
   // `slack` >= 1 loosens the FMM's accuracy for this evaluation (gmres.hpp).
@@ -168,11 +179,7 @@ Solver::Solver(const Problem& problem, SolverOptions options) : impl_(std::make_
     t0 = clock::now();
     m.fmm = std::make_unique<FmmEvaluator>(m.scheduler, fmm::PointsView{m.x, m.y},
                                            fmm::PointsView{}, FmmOptions{.eps = m.eps_fmm});
-    // The matvec reads the potential on the walls and the gradient on the particles;
-    // the observables read the potential on the walls too (SPEC §2.2, §3.2).
-    std::vector<std::uint8_t> on_wall(n, 0);
-    std::fill(on_wall.begin() + std::ptrdiff_t(m.mesh.particle_nodes), on_wall.end(), 1);
-    m.fmm->potential_only_at(on_wall);
+    m.fmm_outputs(false);
     m.setup.fmm_setup = seconds_since(t0);
     t0 = clock::now();
     m.near_matrix = assemble_near_matrix(m.mesh, m.near);
@@ -276,7 +283,11 @@ void Solver::Impl::observables(SolveResult& r) {
   const bool flux = options.cross_checks && has_walls();
   // The particles' single layers alone, for the flux; the double layer's potential is the
   // difference.
-  if (flux && np) far_field(density, true, false);
+  if (flux && np) {
+    fmm_outputs(true);
+    far_field(density, true, false);
+    fmm_outputs(false);
+  }
   const std::vector<double>& pot_S = has_walls() && np ? pot : pot_full;
   const std::vector<complex>& grad_S = has_walls() && np ? grad : grad_full;
 

@@ -49,8 +49,13 @@ struct FmmEvaluator::Plan {
   engine::detail::Buffer<double> pot, gx, gy;        // targets
   std::span<double> out_pot;
   std::span<complex> out_grad;
-  // Targets whose potential is wanted (tree order) and leaves holding one; empty: all.
-  std::vector<std::uint8_t> target_wants_potential, leaf_wants_potential;
+  // The outputs wanted at each target (tree order; FmmEvaluator::potential_output |
+  // gradient_output) and whether a leaf's targets want different ones; empty: both everywhere.
+  std::vector<std::uint8_t> target_outputs, leaf_outputs;
+  static constexpr std::uint8_t mixed_outputs = 4;
+  std::uint8_t outputs_of(std::size_t target) const {
+    return target_outputs.empty() ? potential_output | gradient_output : target_outputs[target];
+  }
   // Per leaf and evaluation: bit 0 some charge is non-zero, bit 1 some dipole is.
   std::vector<std::uint8_t> leaf_strengths;
   static constexpr std::uint8_t with_charge = 1, with_dipole = 2;
@@ -147,13 +152,24 @@ struct FmmEvaluator::Plan {
     std::fill_n(pot.begin() + b, n, 0.0);
     std::fill_n(gx.begin() + b, n, 0.0);
     std::fill_n(gy.begin() + b, n, 0.0);
-    const bool potential = leaf_wants_potential.empty() || leaf_wants_potential[c];
-    for (const NearBlock& blk : blocks)
-      if (!blk.x.empty())
-        fmm::p2p({blk.x, blk.y, blk.q, blk.dx, blk.dy}, std::span(tree.target_x()).subspan(b, n),
-                 std::span(tree.target_y()).subspan(b, n),
-                 potential ? std::span<double>(pot).subspan(b, n) : std::span<double>{},
-                 std::span<double>(gx).subspan(b, n), std::span<double>(gy).subspan(b, n));
+    // Targets in runs that want the same outputs (a leaf where a wall meets particles
+    // holds both kinds), each run with the kernel that computes only those.
+    const std::uint8_t leaf =
+        leaf_outputs.empty() ? potential_output | gradient_output : leaf_outputs[c];
+    for (std::size_t i = b, j; i < b + n; i = j) {
+      const std::uint8_t want = leaf & mixed_outputs ? outputs_of(i) : leaf;
+      j = leaf & mixed_outputs ? i + 1 : b + n;
+      while (j < b + n && outputs_of(j) == want) ++j;
+      const std::size_t m = j - i;
+      const auto some = [&](auto& v, std::uint8_t bit) {
+        return want & bit ? std::span<double>(v).subspan(i, m) : std::span<double>{};
+      };
+      for (const NearBlock& blk : blocks)
+        if (!blk.x.empty() && want)
+          fmm::p2p({blk.x, blk.y, blk.q, blk.dx, blk.dy}, std::span(tree.target_x()).subspan(i, m),
+                   std::span(tree.target_y()).subspan(i, m), some(pot, potential_output),
+                   some(gx, gradient_output), some(gy, gradient_output));
+    }
   }
   void l2p(std::int32_t c) {
     const fmm::Cell& cell = tree.cells[c];
@@ -164,11 +180,14 @@ struct FmmEvaluator::Plan {
              std::span(tree.target_y()).subspan(b, n), std::span<double>(pot).subspan(b, n),
              std::span<double>(gx).subspan(b, n), std::span<double>(gy).subspan(b, n));
     // Results go straight to the caller's order.
-    const bool all = target_wants_potential.empty();
     for (std::size_t i = b; i < b + n; ++i) {
+      const std::uint8_t want = outputs_of(i);
       if (!out_pot.empty())
-        out_pot[index[i]] = all || target_wants_potential[i] ? pot[i] : fmm::nan_potential;
-      if (!out_grad.empty()) out_grad[index[i]] = complex(gx[i], gy[i]);
+        out_pot[index[i]] = want & potential_output ? pot[i] : fmm::nan_potential;
+      if (!out_grad.empty())
+        out_grad[index[i]] = want & gradient_output
+                                 ? complex(gx[i], gy[i])
+                                 : complex(fmm::nan_potential, fmm::nan_potential);
     }
   }
 };
@@ -304,23 +323,38 @@ void FmmEvaluator::evaluate(fmm::StrengthsView s, std::span<double> potential,
   P.graph->run();
 }
 
-void FmmEvaluator::potential_only_at(std::span<const std::uint8_t> wanted) {
+void FmmEvaluator::outputs_at(std::span<const std::uint8_t> wanted) {
   Plan& P = *plan_;
   const std::size_t nt = P.tree.n_tgt();
   if (wanted.size() != nt)
-    throw std::invalid_argument("fmm: potential_only_at has " + std::to_string(wanted.size()) +
-                                " flags, expected " + std::to_string(nt));
+    throw std::invalid_argument("fmm: outputs_at has " + std::to_string(wanted.size()) +
+                                " masks, expected " + std::to_string(nt));
   const auto& index = P.tree.self ? P.tree.src_index : P.tree.tgt_index;
-  P.target_wants_potential.assign(nt, 0);
+  P.target_outputs.assign(nt, 0);
   for (std::size_t i = 0; i < nt; ++i)
-    P.target_wants_potential[i] = wanted[static_cast<std::size_t>(index[i])] != 0;
-  P.leaf_wants_potential.assign(P.tree.cells.size(), 0);
+    P.target_outputs[i] =
+        wanted[static_cast<std::size_t>(index[i])] & (potential_output | gradient_output);
+  P.leaf_outputs.assign(P.tree.cells.size(), 0);
   for (std::size_t c = 0; c < P.tree.cells.size(); ++c) {
     const fmm::Cell& cell = P.tree.cells[c];
-    if (!cell.is_leaf()) continue;
-    for (auto i = static_cast<std::size_t>(cell.tgt_begin); i < std::size_t(cell.tgt_end); ++i)
-      P.leaf_wants_potential[c] |= P.target_wants_potential[i];
+    if (!cell.is_leaf() || cell.n_tgt() == 0) continue;
+    const auto b = static_cast<std::size_t>(cell.tgt_begin);
+    std::uint8_t& leaf = P.leaf_outputs[c];
+    leaf = P.target_outputs[b];
+    for (std::size_t i = b + 1; i < std::size_t(cell.tgt_end); ++i)
+      if (P.target_outputs[i] != P.target_outputs[b]) leaf = Plan::mixed_outputs;
   }
+}
+
+void FmmEvaluator::potential_only_at(std::span<const std::uint8_t> wanted) {
+  const std::size_t nt = plan_->tree.n_tgt();
+  if (wanted.size() != nt)
+    throw std::invalid_argument("fmm: potential_only_at has " + std::to_string(wanted.size()) +
+                                " flags, expected " + std::to_string(nt));
+  std::vector<std::uint8_t> mask(nt);
+  for (std::size_t i = 0; i < nt; ++i)
+    mask[i] = gradient_output | (wanted[i] ? potential_output : 0);
+  outputs_at(mask);
 }
 
 int FmmEvaluator::add_after(std::string name, std::function<void()> fn) {

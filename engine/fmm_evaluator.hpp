@@ -74,11 +74,16 @@ class FmmEvaluator {
   int order_for(double eps) const;
   int last_order() const { return last_order_; }
 
-  /// From now on the potential is needed only at the targets with wanted[i] != 0 (caller
-  /// order, one flag per target): the near field skips the logarithms elsewhere, and the
-  /// potential output holds fmm::nan_potential (a quiet NaN) at the other targets. A
-  /// boundary-integral matvec wants the potential on Dirichlet walls and only the
-  /// gradient on the particles.
+  /// What an evaluation computes at a target, as a bit mask (outputs_at()).
+  static constexpr std::uint8_t potential_output = 1, gradient_output = 2;
+  /// From now on only the outputs in wanted[i] (caller order, one mask per target; every
+  /// target wants both until this is called): the near field skips the logarithms where
+  /// no potential is wanted and the dipoles' second powers where no gradient is, and
+  /// the outputs not wanted hold fmm::nan_potential (a quiet NaN, in both parts of a
+  /// gradient). A boundary-integral matvec wants the potential on Dirichlet walls and
+  /// only the gradient on the particles.
+  void outputs_at(std::span<const std::uint8_t> wanted);
+  /// outputs_at() with the gradient everywhere and the potential where wanted[i] != 0.
   void potential_only_at(std::span<const std::uint8_t> wanted);
 
   /// Adds work to every evaluation's task graph: a task

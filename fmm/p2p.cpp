@@ -10,7 +10,7 @@ namespace {
 // One target against a block of sources; the formulas of p2p.hpp with 1/(z - w) =
 // (dx - i dy) / r^2 and log|z - w| = log(r^2) / 2. Coincident points are masked.
 
-template <bool Charges, bool Dipoles, bool Potential>
+template <bool Charges, bool Dipoles, bool Potential, bool Gradient>
 MRF_KERNEL_CLONES void p2p_kernel(const SourceBlock& src, std::span<const double> tx,
                                   std::span<const double> ty, std::span<double> pot,
                                   std::span<double> gx, std::span<double> gy) {
@@ -32,41 +32,53 @@ MRF_KERNEL_CLONES void p2p_kernel(const SourceBlock& src, std::span<const double
       const double ar = ex * inv, ai = -ey * inv;  // 1/(z - w)
       if constexpr (Charges) {
         if constexpr (Potential) u += 0.5 * q[j] * std::log(near ? r2 : 1.0);
-        fr += q[j] * ar;
-        fi += q[j] * ai;
+        if constexpr (Gradient) {
+          fr += q[j] * ar;
+          fi += q[j] * ai;
+        }
       }
       if constexpr (Dipoles) {
-        const double br = ar * ar - ai * ai, bi = 2.0 * ar * ai;  // 1/(z - w)^2
         if constexpr (Potential) u += dx_[j] * ar - dy_[j] * ai;
-        fr -= dx_[j] * br - dy_[j] * bi;
-        fi -= dx_[j] * bi + dy_[j] * br;
+        if constexpr (Gradient) {
+          const double br = ar * ar - ai * ai, bi = 2.0 * ar * ai;  // 1/(z - w)^2
+          fr -= dx_[j] * br - dy_[j] * bi;
+          fi -= dx_[j] * bi + dy_[j] * br;
+        }
       }
     }
     if constexpr (Potential) pot[i] += u;
-    gx[i] += fr;
-    gy[i] -= fi;  // grad = conj(F')
+    if constexpr (Gradient) {
+      gx[i] += fr;
+      gy[i] -= fi;  // grad = conj(F')
+    }
   }
+}
+
+template <bool Potential, bool Gradient>
+void p2p_of(const SourceBlock& src, std::span<const double> tx, std::span<const double> ty,
+            std::span<double> pot, std::span<double> gx, std::span<double> gy) {
+  const bool c = !src.charge.empty(), d = !src.dipole_x.empty();
+  if (c && d)
+    p2p_kernel<true, true, Potential, Gradient>(src, tx, ty, pot, gx, gy);
+  else if (c)
+    p2p_kernel<true, false, Potential, Gradient>(src, tx, ty, pot, gx, gy);
+  else if (d)
+    p2p_kernel<false, true, Potential, Gradient>(src, tx, ty, pot, gx, gy);
 }
 
 }  // namespace
 
 void p2p(const SourceBlock& src, std::span<const double> tx, std::span<const double> ty,
          std::span<double> pot, std::span<double> gx, std::span<double> gy) {
-  const bool c = !src.charge.empty(), d = !src.dipole_x.empty();
-  // Without a potential output the logarithm, most of a charge's cost, is skipped.
-  if (pot.empty()) {
-    if (c && d)
-      p2p_kernel<true, true, false>(src, tx, ty, pot, gx, gy);
-    else if (c)
-      p2p_kernel<true, false, false>(src, tx, ty, pot, gx, gy);
-    else if (d)
-      p2p_kernel<false, true, false>(src, tx, ty, pot, gx, gy);
-  } else if (c && d)
-    p2p_kernel<true, true, true>(src, tx, ty, pot, gx, gy);
-  else if (c)
-    p2p_kernel<true, false, true>(src, tx, ty, pot, gx, gy);
-  else if (d)
-    p2p_kernel<false, true, true>(src, tx, ty, pot, gx, gy);
+  // Without a potential output the logarithm, most of a charge's cost, is skipped;
+  // without a gradient, the dipoles' second powers.
+  const bool p = !pot.empty(), g = !gx.empty();
+  if (p && g)
+    p2p_of<true, true>(src, tx, ty, pot, gx, gy);
+  else if (p)
+    p2p_of<true, false>(src, tx, ty, pot, gx, gy);
+  else if (g)
+    p2p_of<false, true>(src, tx, ty, pot, gx, gy);
 }
 
 }  // namespace mrf::fmm

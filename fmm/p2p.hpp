@@ -22,8 +22,8 @@ struct SourceBlock {
 };
 
 /// Adds the field of `src` at each target (tx[i], ty[i]) to pot[i] and (gx[i], gy[i]);
-/// an empty `pot` skips the potential (and the logarithms it costs). Vectorised; the
-/// reference it follows is direct_sum().
+/// an empty `pot` skips the potential (and the logarithms it costs), empty `gx`, `gy`
+/// the gradient. Vectorised; the reference it follows is direct_sum().
 void p2p(const SourceBlock& src, std::span<const double> tx, std::span<const double> ty,
          std::span<double> pot, std::span<double> gx, std::span<double> gy);
 

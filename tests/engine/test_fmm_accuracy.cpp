@@ -211,3 +211,59 @@ TEST_CASE("fmm: potential at some targets only; mixed source leaves") {
   CHECK_THROWS_WITH_AS(f.potential_only_at(std::vector<std::uint8_t>(3, 1)),
                        doctest::Contains("potential_only_at has 3 flags"), std::invalid_argument);
 }
+
+TEST_CASE("fmm: per-target outputs, potential only on one set and gradient only on another") {
+  // The boundary-integral matvec: the gradient on the particles, the potential alone on
+  // the walls. Targets of both kinds share leaves where the sets meet; each output wanted
+  // stays below eps and each one not wanted reads NaN.
+  const auto p = testing::make_points("clusters", 4000, 13);
+  const std::size_t n = p.size();
+  std::mt19937_64 rng(14);
+  std::uniform_real_distribution<double> U(-1, 1);
+  std::vector<double> q(n, 0.0);
+  std::vector<complex> d(n, 0.0);
+  std::vector<std::uint8_t> want(n, FmmEvaluator::gradient_output);
+  for (std::size_t i = 0; i < n; ++i) {
+    if (p.x[i] < 0.3) {
+      d[i] = {U(rng), U(rng)};
+      want[i] = FmmEvaluator::potential_output;
+    } else {
+      q[i] = U(rng);
+    }
+    if (i % 7 == 0) want[i] = FmmEvaluator::potential_output | FmmEvaluator::gradient_output;
+  }
+  for (double eps : {1e-4, 1e-9}) {
+    FmmEvaluator f({p.x, p.y}, {.eps = eps, .threads = 2});
+    f.outputs_at(want);
+    std::vector<double> u(n), ur(n);
+    std::vector<complex> g(n), gr(n);
+    f.evaluate({q, d}, u, g);
+    fmm::direct_sum({p.x, p.y}, {q, d}, {p.x, p.y}, ur, gr);
+    double eu = 0, eg = 0, mu = 0, mg = 0;
+    std::size_t missing = 0, nan_u = 0, nan_g = 0, only_u = 0, only_g = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+      mu = std::max(mu, std::abs(ur[i]));
+      mg = std::max(mg, std::abs(gr[i]));
+      if (want[i] & FmmEvaluator::potential_output)
+        eu = std::max(eu, std::abs(u[i] - ur[i]));
+      else
+        ++only_g, nan_u += std::isnan(u[i]);
+      if (want[i] & FmmEvaluator::gradient_output)
+        eg = std::max(eg, std::abs(g[i] - gr[i]));
+      else
+        ++only_u, nan_g += std::isnan(g[i].real()) && std::isnan(g[i].imag());
+      missing += !std::isfinite(u[i]) && (want[i] & FmmEvaluator::potential_output);
+    }
+    CAPTURE(eps);
+    REQUIRE(only_u > 0);
+    REQUIRE(only_g > 0);
+    CHECK(missing == 0);
+    CHECK(eu / mu < eps);
+    CHECK(eg / mg < eps);
+    CHECK(nan_u == only_g);
+    CHECK(nan_g == only_u);
+  }
+  FmmEvaluator f({p.x, p.y}, {.eps = 1e-6});
+  CHECK_THROWS_WITH_AS(f.outputs_at(std::vector<std::uint8_t>(3, 1)),
+                       doctest::Contains("outputs_at has 3 masks"), std::invalid_argument);
+}
