@@ -58,12 +58,13 @@ struct Solver::Impl {
   bool has_walls() const { return mesh.size() > mesh.particle_nodes; }
 
   // The matvec reads the gradient on the particles and the potential on the walls (SPEC
-  // §2.2); the flux form of mu_eff reads the gradient on the walls too (§3.2).
-  void fmm_outputs(bool wall_gradient) {
+  // §2.2); the flux form of mu_eff reads both on the walls and nothing on the particles
+  // (§3.2).
+  void fmm_outputs(bool flux) {
     const std::size_t np = mesh.particle_nodes, n = mesh.size();
-    std::vector<std::uint8_t> want(n, FmmEvaluator::gradient_output);
+    std::vector<std::uint8_t> want(n, flux ? 0 : FmmEvaluator::gradient_output);
     const std::uint8_t wall =
-        FmmEvaluator::potential_output | (wall_gradient ? FmmEvaluator::gradient_output : 0);
+        FmmEvaluator::potential_output | (flux ? FmmEvaluator::gradient_output : 0);
     std::fill(want.begin() + std::ptrdiff_t(np), want.end(), wall);
     fmm->outputs_at(want);
   }
