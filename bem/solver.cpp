@@ -209,6 +209,7 @@ SolveResult Solver::solve(std::span<const double> warm_start) {
     throw std::invalid_argument("warm start has " + std::to_string(warm_start.size()) +
                                 " densities, the solver " + std::to_string(n));
   r.unknowns = n;
+  r.fmm_accuracy = m.eps_fmm;
   r.nodes_per_particle = m.mesh.nodes_per_particle;
   r.error_estimate = m.mesh.error_estimate;
   if (m.preconditioner) {

@@ -108,6 +108,9 @@ struct SolveResult {
   bool converged = false;
   int operator_products = 0;  ///< matvecs of GMRES, exact residuals included
   double mean_fmm_terms = 0;  ///< expansion terms per matvec (relaxed ones use fewer)
+  /// The FMM accuracy of the exact products (residuals, observables): 0.1 min(tolerance,
+  /// accuracy); relaxed products use less.
+  double fmm_accuracy = 0;
   /// SPEC §3.2: from the induced dipoles, and from the flux through the walls. Box only.
   std::optional<double> mu_eff, mu_eff_flux;
   std::vector<Vec2> forces;         ///< SPEC §3.1 charge formula, per particle

@@ -107,7 +107,7 @@ int main(int argc, char** argv) {
     count = int(problem.particles.size());
   }
   const auto sched = std::make_shared<mrf::engine::Scheduler>(threads);
-  std::vector<double> setup, solve, fmm_eval;
+  std::vector<double> setup, solve, fmm_eval, fmm_eval_loose;
   mrf::bem::SolveResult last;
   for (int r = 0; r < repeat; ++r) {
     auto t0 = clock_type::now();
@@ -126,18 +126,27 @@ int main(int argc, char** argv) {
     last = solver.solve();
     solve.push_back(since(t0));
     if (solve_only) continue;
-    // One FMM evaluation of the same points with the same accuracy, for the ratio.
+    // One FMM evaluation of the same points (potential and gradient of charges
+    // everywhere) at the accuracy of the solver's exact products, for the ratio; and,
+    // for comparison with tables before 2026-12-17, at 0.01 accuracy, the solver's FMM
+    // accuracy when the GMRES tolerance was accuracy / 10 (the tolerance has since
+    // tightened with the number of particles, and with it the solver's FMM).
     const auto nodes = solver.nodes();
     std::vector<double> x(nodes.size()), y(nodes.size()), q(nodes.size(), 1.0), u(nodes.size());
     std::vector<std::complex<double>> g(nodes.size());
     for (std::size_t i = 0; i < nodes.size(); ++i) x[i] = nodes[i][0], y[i] = nodes[i][1];
-    mrf::FmmEvaluator fmm(sched, {x, y}, {}, {.eps = std::clamp(0.01 * accuracy, 1e-14, 1e-3)});
-    fmm.evaluate({.charge = q}, u, g);  // warm
-    t0 = clock_type::now();
-    for (int k = 0; k < 3; ++k) fmm.evaluate({.charge = q}, u, g);
-    fmm_eval.push_back(since(t0) / 3);
+    auto time_fmm = [&](double eps) {
+      mrf::FmmEvaluator fmm(sched, {x, y}, {}, {.eps = eps});
+      fmm.evaluate({.charge = q}, u, g);  // warm
+      const auto t1 = clock_type::now();
+      for (int k = 0; k < 3; ++k) fmm.evaluate({.charge = q}, u, g);
+      return since(t1) / 3;
+    };
+    fmm_eval.push_back(time_fmm(last.fmm_accuracy));
+    fmm_eval_loose.push_back(time_fmm(std::clamp(0.01 * accuracy, 1e-14, 1e-3)));
   }
-  const double t_solve = median(solve), t_fmm = solve_only ? NAN : median(fmm_eval);
+  const double t_solve = median(solve), t_fmm = solve_only ? NAN : median(fmm_eval),
+               t_fmm_loose = solve_only ? NAN : median(fmm_eval_loose);
   int nmin = 1 << 30, nmax = 0;
   for (int n : last.nodes_per_particle) nmin = std::min(nmin, n), nmax = std::max(nmax, n);
   nlohmann::json j{
@@ -168,8 +177,11 @@ int main(int argc, char** argv) {
       {"setup_seconds", median(setup)},
       {"solve_seconds", t_solve},
       {"seconds_per_iteration", last.times.matvec / std::max(1, last.gmres_iterations)},
+      {"fmm_accuracy", last.fmm_accuracy},
       {"fmm_evaluation_seconds", t_fmm},
       {"solve_in_fmm_evaluations", (median(setup) + t_solve) / t_fmm},
+      {"fmm_evaluation_seconds_at_0.01_accuracy", t_fmm_loose},
+      {"solve_in_fmm_evaluations_at_0.01_accuracy", (median(setup) + t_solve) / t_fmm_loose},
       {"iteration_in_fmm_evaluations",
        last.times.matvec / std::max(1, last.gmres_iterations) / t_fmm},
       {"times",
