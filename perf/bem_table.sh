@@ -13,3 +13,10 @@ done; done; done
 for gap in 0.04 0.1 0.5; do for mu in 10 100 2000; do for cg in 0 0.25; do
   "$B" --count 1024 --accuracy 1e-4 --gap $gap --mu-r $mu --cluster-gap $cg --repeat 1 >> "$out/bem_iterations.jsonl"
 done; done; done
+: > "$out/bem_scaling.jsonl"
+# Iterations against N at a fixed area fraction (the box grows with N) and a fixed GMRES
+# tolerance: whether the iteration count depends on the number of particles.
+for n in 256 1024 4096; do for seed in 1 2 3; do
+  "$B" --count $n --fraction 0.3 --seed $seed --accuracy 1e-4 --tolerance 1e-6 --repeat 1 \
+    --no-cross-checks --solve-only >> "$out/bem_scaling.jsonl"
+done; done
