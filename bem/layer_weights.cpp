@@ -159,21 +159,26 @@ void segment_weights(complex a, complex b, std::span<const double> t, std::span<
 }
 
 void circle_weights(complex c, double R, double theta0, int n, complex z, int on_node,
-                    std::span<double> pot, std::span<complex> grad) {
+                    std::span<double> pot, std::span<complex> grad, std::span<const complex> unit) {
   if (n < 2 || n % 2) throw std::invalid_argument("circle_weights: n must be even and >= 2");
+  if (!unit.empty() && unit.size() != std::size_t(n))
+    throw std::invalid_argument("circle_weights: unit has the wrong size");
   const int M = n / 2;
   const complex dz = z - c;
   const bool exterior = on_node >= 0 || std::abs(dz) >= R;
   const double step = 2 * std::numbers::pi / n;
-  const complex zeta = on_node >= 0 ? std::polar(1.0, -(theta0 + step * on_node)) : R / dz;
+  auto direction = [&](int j) {
+    return unit.empty() ? std::polar(1.0, theta0 + step * j) : unit[std::size_t(j)];
+  };
+  const complex zeta = on_node >= 0 ? std::conj(direction(on_node)) : R / dz;
   const double logr = on_node >= 0 ? std::log(R) : std::log(std::abs(dz));
   const complex zeta_theta0_M = exterior ? std::pow(zeta * std::polar(1.0, theta0), M) : 0.0;
   for (int j = 0; j < n; ++j) {
-    const double th = theta0 + step * j;
+    const complex e_th = direction(j);  // e^{i th}
     // Each node's interpolating trigonometric polynomial has coefficients
     // a_m = e^{-i m th} / n (|m| < M), half that at the Nyquist mode |m| = M.
     if (exterior) {
-      const complex s = zeta * std::polar(1.0, th);
+      const complex s = zeta * e_th;
       if (!pot.empty()) {
         complex sm = 1;
         double sum_log = 0;
@@ -203,11 +208,11 @@ void circle_weights(complex c, double R, double theta0, int n, complex z, int on
           }
         }
         complex g = std::conj(R / double(n) * (1.0 + sum) * zeta / R);
-        if (j == on_node) g -= 0.5 * std::polar(1.0, th);  // + side -> principal value
+        if (j == on_node) g -= 0.5 * e_th;  // + side -> principal value
         grad[j] = g;
       }
     } else {
-      const complex tt = dz / R * std::polar(1.0, -th);
+      const complex tt = dz / R * std::conj(e_th);
       complex tm = 1, sum = 0;
       double sum_log = 0;
       for (int m = 1; m <= M; ++m) {
@@ -217,7 +222,7 @@ void circle_weights(complex c, double R, double theta0, int n, complex z, int on
         sum_log += cm * tm.real() / m;
       }
       if (!pot.empty()) pot[j] = R / n * (std::log(R) - sum_log);
-      if (!grad.empty()) grad[j] = std::conj(-std::polar(1.0, -th) * sum / double(n));
+      if (!grad.empty()) grad[j] = std::conj(-std::conj(e_th) * sum / double(n));
     }
   }
 }

@@ -27,15 +27,17 @@ void segment_weights(complex a, complex b, std::span<const double> t, std::span<
                      Layer layer, complex z, int on_node, std::span<double> pot,
                      std::span<complex> grad);
 
-/// A circle of centre c and radius R whose density is the trigonometric interpolant of
-/// its values at the n (even) nodes c + R e^{i(theta0 + 2 pi j / n)}; its single layer is
-/// then exactly a finite multipole expansion of order n/2 outside and a finite local
-/// expansion inside.
 /// |u + sqrt(u^2 - 1)| >= 1: the Bernstein ellipse of [-1, 1] through u.
 double bernstein_rho(complex u);
 
+/// A circle of centre c and radius R whose density is the trigonometric interpolant of
+/// its values at the n (even) nodes c + R e^{i(theta0 + 2 pi j / n)}; its single layer is
+/// then exactly a finite multipole expansion of order n/2 outside and a finite local
+/// expansion inside. `unit`, if given, holds the nodes' directions e^{i(theta0 + 2 pi j /
+/// n)} (a mesh's normals), which saves a sine and cosine per node.
 void circle_weights(complex c, double R, double theta0, int n, complex z, int on_node,
-                    std::span<double> pot, std::span<complex> grad);
+                    std::span<double> pot, std::span<complex> grad,
+                    std::span<const complex> unit = {});
 
 /// A circular arc of centre c, radius R, from angle th1 to th2 > th1, carrying a constant
 /// single-layer density (the seed's panels, SPEC §2.4): the gradient in closed form

@@ -108,7 +108,8 @@ void correction_weights(const BoundaryMesh& mesh, const Element& e, complex z, i
   const std::span<complex> gp =
       grad.empty() ? std::span<complex>{} : std::span<complex>(gw.data(), n);
   if (e.kind == Element::Kind::circle) {
-    circle_weights(e.c, e.radius, e.theta0, int(n), z, on_node, pot, grad);
+    // A circle's nodes sit at its centre plus R times their normals (discretization.cpp).
+    circle_weights(e.c, e.radius, e.theta0, int(n), z, on_node, pot, grad, node_span(mesh.nu, e));
   } else if (e.kind == Element::Kind::arc) {
     complex g;
     arc_weights(e.c, e.radius, e.theta0, e.theta1, z, pot.empty() ? nullptr : pot.data(), g);

@@ -79,6 +79,31 @@ TEST_CASE("circle_weights: exact multipole and local expansions of the interpola
   }
 }
 
+TEST_CASE("circle_weights: the nodes' directions given or computed, the same weights") {
+  const complex c(0.3, -0.7);
+  const double R = 1.3, theta0 = 0.2;
+  const int n = 40;
+  std::vector<complex> unit(n);
+  for (int j = 0; j < n; ++j) unit[j] = std::polar(1.0, theta0 + 2 * pi * j / n);
+  for (double r : {3.0, 1.2, 1.0, 0.6}) {
+    const int on = r == 1.0 ? 7 : -1;
+    const complex z = on >= 0 ? c + R * unit[on] : c + r * R * std::polar(1.0, 0.37);
+    std::vector<double> p1(n), p2(n);
+    std::vector<complex> g1(n), g2(n);
+    circle_weights(c, R, theta0, n, z, on, p1, g1);
+    circle_weights(c, R, theta0, n, z, on, p2, g2, unit);
+    CAPTURE(r);
+    for (int j = 0; j < n; ++j) {
+      CHECK(std::abs(p1[j] - p2[j]) < 1e-14);
+      CHECK(std::abs(g1[j] - g2[j]) < 1e-14);
+    }
+  }
+  std::vector<double> p(n);
+  std::vector<complex> g(n);
+  CHECK_THROWS_AS(circle_weights(c, R, theta0, n, c + 2.0, -1, p, g, std::span(unit).first(3)),
+                  std::invalid_argument);
+}
+
 TEST_CASE("circle_weights on a node: principal value, and the self gradient formula") {
   const int n = 16;
   const double R = 0.8;
