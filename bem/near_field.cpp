@@ -74,15 +74,26 @@ NearLists find_near(const BoundaryMesh& mesh, std::span<const complex> targets, 
     const Element& e = mesh.elements[i];
     const Zone zn = zone(e, eps);
     const NearTest is_near(e, eps);
+    // A straight double layer has no potential on its own line (the kernel nu.(z - w)
+    // vanishes there, principal value included), and the potential is all that the wall
+    // rows and the wall flux read of a wall element at a wall node: those pairs, most of
+    // a wall's near list, are left out.
+    const bool flat_dipole =
+        targets_are_nodes && e.kind == Element::Kind::segment && e.layer == Layer::dipole;
+    auto on_line = [&](std::uint32_t t) {
+      if (!flat_dipole || t < mesh.particle_nodes) return false;
+      const complex d = e.b - e.a;
+      return std::abs(((targets[t] - e.a) * std::conj(d)).imag()) <= 1e-12 * std::norm(d);
+    };
     std::vector<std::uint8_t> own_listed(targets_are_nodes ? e.count : 0, 0);
     grid.for_each_within(zn.centre, zn.reach, [&](std::uint32_t t) {
       const bool own = targets_are_nodes && t >= e.begin && t < e.begin + e.count;
       if (own) own_listed[t - e.begin] = 1;
-      if (own || is_near(targets[t])) hits[i].push_back(t);
+      if ((own || is_near(targets[t])) && !on_line(t)) hits[i].push_back(t);
     });
     // Own nodes are always listed, even if the zone test missed one.
     for (std::uint32_t j = 0; j < own_listed.size(); ++j)
-      if (!own_listed[j]) hits[i].push_back(e.begin + j);
+      if (!own_listed[j] && !on_line(e.begin + j)) hits[i].push_back(e.begin + j);
   });
   NearLists lists;
   lists.offset.assign(nt + 1, 0);

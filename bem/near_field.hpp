@@ -20,7 +20,9 @@ struct NearLists {
 };
 
 /// Near pairs at quadrature accuracy `eps`. With `targets_are_nodes`, target i is node i
-/// and always lists its own element.
+/// and lists its own element, except that wall nodes leave out the wall (double-layer)
+/// segments on their own line: there the potential, all that the integral equations and
+/// the flux read of a wall element at a wall node, is exactly zero.
 NearLists find_near(const BoundaryMesh& mesh, std::span<const complex> targets, double eps,
                     bool targets_are_nodes);
 
