@@ -197,7 +197,10 @@ dynamics::Observables simulate(PreparedRun& run, spdlog::logger& log, const RunH
     write_sidecar(trajectory);
     io::write_checkpoint(dir / "checkpoint.h5", checkpoint);
   };
-  if (sim.observables().step == 0) {
+  // A new run's trajectory is empty; a resumed one holds at least the initial frame, also
+  // when its checkpoint is still the one of step 0 (a study killed before some of its runs
+  // took a step: that test once found the initial frame twice).
+  if (trajectory.frames() == 0) {
     append_frame(trajectory, c, sim);  // the initial state, step 0
     ++frames;
     write_checkpoint(checkpoint_of_now());

@@ -43,6 +43,8 @@ foreach(mode kill errors dim3)
   add_test(NAME app_resume_${mode} COMMAND ${check_resume} ${mode} ${mrfluid}
                                            ${data}/tiny_run.toml)
 endforeach()
+add_test(NAME app_resume_kill0 COMMAND ${check_resume} kill0 ${mrfluid}
+                                       ${PROJECT_SOURCE_DIR}/examples/seed-10.toml)
 find_program(PVPYTHON pvpython)
 if(PVPYTHON)
   add_test(NAME app_run_xdmf COMMAND ${check_resume} xdmf ${mrfluid} ${data}/tiny_run.toml

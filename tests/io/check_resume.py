@@ -8,6 +8,11 @@ switch (ctest runs one mode per test; see CMakeLists.txt).
                                          the densities are restored bitwise and the FMM is
                                          deterministic), observables.csv has steps 1..n once
                                          each and the frames' steps increase strictly
+  check_resume.py kill0 MRFLUID CASE     a run killed before its first step (its checkpoint
+                                         the one of step 0), resumed: the same steps,
+                                         frames and final positions as an uninterrupted
+                                         run, the initial frame once; CASE should take
+                                         tenths of a second a step (the seed's 10 % case)
   check_resume.py errors MRFLUID CASE    --resume of no directory, of one without a
                                          checkpoint, with a changed config.toml or with a
                                          case file exits 2 with a clear message and changes
@@ -68,7 +73,7 @@ def check_readable(out):
         assert all(a < b for a, b in zip(steps, steps[1:])), steps
         assert position["time"].shape[0] >= frames
         value = position["value"][:frames]  # a frame cut short may have its value only
-        assert value.shape[1:] == (4, 2) and np.isfinite(value).all()
+        assert value.shape[2:] == (2,) and np.isfinite(value).all()
         for element in ("dipole", "chain_id"):
             assert h5[f"particles/all/{element}/value"].shape[0] >= frames
     return steps
@@ -160,6 +165,42 @@ def check_kill(exe, case):
             assert "continuing from step" in f.read()
         p = mrfluid(exe, "--resume", out)
         assert "already complete" in p.stdout, p.stdout
+
+
+def check_kill_before_first_step(exe, case):
+    # The seed's 10 % case, coarse and short: its steps take a tenth of a second or more,
+    # while the checkpoint of step 0 is watched for every 2 ms.
+    sets = [*FAST, "--set", "dynamics.t_end=2e-5", "--set", "output.every=1"]
+    with tempfile.TemporaryDirectory() as tmp:
+        reference, out = os.path.join(tmp, "reference"), os.path.join(tmp, "killed")
+        mrfluid(exe, case, "--out", reference, *sets)
+        ref_steps, ref_positions, _ = steps_and_positions(reference)
+        assert len(ref_steps) >= 3, ref_steps
+        for attempt in range(5):
+            shutil.rmtree(out, ignore_errors=True)
+            p = subprocess.Popen([exe, "run", case, "--out", out, *sets],
+                                 stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+            try:
+                deadline = time.monotonic() + 300
+                while time.monotonic() < deadline and p.poll() is None and \
+                        not os.path.exists(os.path.join(out, "checkpoint.h5")):
+                    time.sleep(0.002)
+                p.send_signal(signal.SIGKILL)
+                p.wait()
+            finally:
+                if p.poll() is None:
+                    p.kill()
+                    p.wait()
+            if os.path.exists(os.path.join(out, "checkpoint.h5")) and accepted_rows(out) == 0:
+                break
+        else:
+            raise AssertionError("no kill landed between the checkpoint of step 0 and step 1")
+        assert check_readable(out) == [0]
+        p = mrfluid(exe, "--resume", out, "--threads", "2")
+        assert "continuing from step 0" in p.stderr, p.stderr
+        steps, positions, _ = steps_and_positions(out)
+        assert steps == ref_steps, (steps, ref_steps)
+        assert np.array_equal(positions, ref_positions)
 
 
 def listing(out):
@@ -290,6 +331,7 @@ def check_xdmf(exe, case, pvpython=None):
 if __name__ == "__main__":
     mode, exe, case = sys.argv[1:4]
     extra = sys.argv[4:]
-    {"kill": check_kill, "errors": check_errors, "dim3": check_dim3,
+    {"kill": check_kill, "kill0": check_kill_before_first_step, "errors": check_errors,
+     "dim3": check_dim3,
      "xdmf": check_xdmf}[mode](exe, case, *extra)
     print(f"{mode}: ok")
