@@ -227,6 +227,24 @@ void circle_weights(complex c, double R, double theta0, int n, complex z, int on
   }
 }
 
+void circle_gradient_correction(complex c, double R, std::span<const complex> unit, complex z,
+                                std::span<complex> grad) {
+  const std::size_t n = unit.size();
+  if (n < 2 || n % 2 || grad.size() < n)
+    throw std::invalid_argument("circle_gradient_correction: n must be even and >= 2");
+  const complex zeta = R / (z - c);
+  if (!(std::norm(zeta) < 1))
+    throw std::invalid_argument("circle_gradient_correction: the point is not outside");
+  // s_j^M = (zeta e^{i theta_0})^M (-1)^j, since M 2 pi / n = pi.
+  const complex sM0 = std::pow(zeta * unit[0], int(n / 2));
+  const complex scale = -zeta / (2.0 * double(n));
+  for (std::size_t j = 0; j < n; ++j) {
+    const complex s = zeta * unit[j];
+    const complex sM = j % 2 ? -sM0 : sM0;
+    grad[j] = std::conj(scale * sM * (1.0 + s) / (1.0 - s));
+  }
+}
+
 void point_weights(std::span<const complex> nodes, std::span<const double> ds,
                    std::span<const complex> nu, Layer layer, complex z, std::span<double> pot,
                    std::span<complex> grad) {
@@ -254,21 +272,38 @@ void point_weights(std::span<const complex> nodes, std::span<const double> ds,
 namespace mrf::bem {
 
 void circle_self_gradient(double theta0, std::span<const double> eta, std::span<complex> grad) {
-  const int n = int(eta.size()), M = n / 2;
+  const int n = int(eta.size());
   double mean = 0;
   for (double e : eta) mean += e;
   mean /= n;
-  // Circulant kernel of the tangential part: (1/n) sum_{m=1}^{M-1} sin(2 pi m d / n).
+  // Circulant kernel of the tangential part: (1/n) sum_{m=1}^{M-1} sin(2 pi m d / n),
+  // which sums to cot(pi d / n) / n for odd d and to 0 for even d (M = n / 2).
   std::vector<double> K(n, 0.0);
-  for (int d = 0; d < n; ++d) {
-    for (int m = 1; m < M; ++m) K[d] += std::sin(2 * std::numbers::pi * double(m) * d / n);
-    K[d] /= n;
-  }
+  for (int d = 1; d < n; d += 2) K[d] = 1 / (n * std::tan(std::numbers::pi * d / n));
   for (int t = 0; t < n; ++t) {
     double T = 0;
     for (int j = 0; j < n; ++j) T += K[(t - j + n) % n] * eta[j];
     const complex nu = std::polar(1.0, theta0 + 2 * std::numbers::pi * t / n);
     grad[t] = nu * (0.5 * mean) + complex(0, 1) * nu * T;
+  }
+}
+
+void circle_point_self_sum(std::span<const complex> unit, std::span<const double> eta,
+                           std::span<complex> grad) {
+  const std::size_t n = unit.size();
+  if (eta.size() != n || grad.size() < n)
+    throw std::invalid_argument("circle_point_self_sum: sizes do not match");
+  // z_t - z_j = R e_t (1 - w^(j - t)), w = e^{2 pi i / n}, and 1 / (1 - e^{i phi}) =
+  // 1/2 + (i/2) cot(phi / 2): the sum is (e_t / n) ((S - eta_t) / 2 - (i/2) H_t) with
+  // S the sum of eta and H_t = sum_{d != 0} eta_{t+d} cot(pi d / n).
+  std::vector<double> cot(n, 0.0);
+  for (std::size_t d = 1; d < n; ++d) cot[d] = 1 / std::tan(std::numbers::pi * double(d) / n);
+  double S = 0;
+  for (double e : eta) S += e;
+  for (std::size_t t = 0; t < n; ++t) {
+    double H = 0;
+    for (std::size_t d = 1; d < n; ++d) H += eta[(t + d) % n] * cot[d];
+    grad[t] = unit[t] / double(n) * complex(0.5 * (S - eta[t]), -0.5 * H);
   }
 }
 
@@ -287,37 +322,6 @@ std::vector<complex> circle_coefficients(double theta0, std::span<const double> 
   // Only an even n has a Nyquist mode; with an odd n the top mode is a full one.
   for (int m = 0; m <= M; ++m) a[m] *= (m == M && n % 2 == 0 ? 0.5 : 1.0) / n;
   return a;
-}
-
-void circle_field(complex c, double R, std::span<const complex> a, complex z, double* pot,
-                  complex& grad) {
-  const int M = int(a.size()) - 1;
-  const complex dz = z - c;
-  const double a0 = a[0].real();
-  if (std::abs(dz) >= R) {
-    const complex zeta = R / dz;
-    complex zm = 1, sum = 0;
-    double sum_log = 0;
-    for (int m = 1; m <= M; ++m) {
-      zm *= zeta;
-      const complex term = std::conj(a[m]) * zm;
-      sum += term;
-      sum_log += term.real() / m;
-    }
-    if (pot) *pot = R * (a0 * std::log(std::abs(dz)) - sum_log);
-    grad = std::conj(R * (a0 + sum) / dz);
-  } else {
-    const complex w = dz / R;
-    complex wm = 1, sum = 0;
-    double sum_log = 0;
-    for (int m = 1; m <= M; ++m) {
-      sum += a[m] * wm;  // w^{m-1}
-      wm *= w;
-      sum_log += (a[m] * wm).real() / m;
-    }
-    if (pot) *pot = R * (a0 * std::log(R) - sum_log);
-    grad = std::conj(-sum);
-  }
 }
 
 }  // namespace mrf::bem

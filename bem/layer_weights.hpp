@@ -46,6 +46,16 @@ void circle_weights(complex c, double R, double theta0, int n, complex z, int on
 void arc_weights(complex c, double R, double th1, double th2, complex z, double* pot,
                  complex& grad);
 
+/// The gradient weights of circle_weights minus those of point_weights for the circle's
+/// n nodes (weights 2 pi R / n) at a point z outside it, in closed form: with
+/// s_j = R e^{i theta_j} / (z - c) and zeta = R / (z - c),
+///   exact_j - point_j = conj(-zeta s_j^{n/2} (1 + s_j) / (2 n (1 - s_j))).
+/// Half the work of the two apart, and no cancellation between them where the point rule
+/// is already accurate. `unit`: the nodes' directions e^{i theta_j} (theta_j = theta0 +
+/// 2 pi j / n), a mesh's normals.
+void circle_gradient_correction(complex c, double R, std::span<const complex> unit, complex z,
+                                std::span<complex> grad);
+
 /// What the FMM sums for nodes `nodes` with quadrature weights `ds` (normals `nu` for the
 /// double layer): each node a point source, coincident points left out.
 void point_weights(std::span<const complex> nodes, std::span<const double> ds,
@@ -61,6 +71,13 @@ namespace mrf::bem {
 /// part minus half the discrete Hilbert transform (S e^{im theta} = -R/(2|m|) e^{im theta}).
 void circle_self_gradient(double theta0, std::span<const double> eta, std::span<complex> grad);
 
+/// What the FMM's point sum of a circle's own n equispaced nodes (weights 2 pi R / n)
+/// gives at each of them, the node itself left out: sum_{j != t} (R / n) eta_j
+/// conj(1 / (z_t - z_j)), in O(n^2) multiply-adds instead of as many complex divisions.
+/// `unit`: the nodes' directions (a mesh's normals).
+void circle_point_self_sum(std::span<const complex> unit, std::span<const double> eta,
+                           std::span<complex> grad);
+
 }  // namespace mrf::bem
 
 namespace mrf::bem {
@@ -69,11 +86,5 @@ namespace mrf::bem {
 /// the n nodes theta0 + 2 pi j / n (an even n's Nyquist one halved):
 /// eta = a_0 + 2 Re sum_{m >= 1} a_m e^{i m theta}.
 std::vector<complex> circle_coefficients(double theta0, std::span<const double> eta);
-
-/// The single layer of that interpolant at z: the finite multipole expansion outside the
-/// circle, the local one inside (what circle_weights gives node by node, for a whole
-/// density at once, in O(n) per target).
-void circle_field(complex c, double R, std::span<const complex> a, complex z, double* pot,
-                  complex& grad);
 
 }  // namespace mrf::bem

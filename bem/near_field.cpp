@@ -118,8 +118,14 @@ void correction_weights(const BoundaryMesh& mesh, const Element& e, complex z, i
   const std::span<double> pp = pot.empty() ? std::span<double>{} : std::span<double>(pw.data(), n);
   const std::span<complex> gp =
       grad.empty() ? std::span<complex>{} : std::span<complex>(gw.data(), n);
+  // A circle's nodes sit at its centre plus R times their normals (discretization.cpp).
+  if (e.kind == Element::Kind::circle && pot.empty() && on_node < 0 &&
+      std::norm(z - e.c) > e.radius * e.radius) {
+    // A particle node near another particle: the difference in closed form.
+    circle_gradient_correction(e.c, e.radius, node_span(mesh.nu, e), z, grad);
+    return;
+  }
   if (e.kind == Element::Kind::circle) {
-    // A circle's nodes sit at its centre plus R times their normals (discretization.cpp).
     circle_weights(e.c, e.radius, e.theta0, int(n), z, on_node, pot, grad, node_span(mesh.nu, e));
   } else if (e.kind == Element::Kind::arc) {
     complex g;

@@ -299,14 +299,9 @@ void Solver::Impl::observables(SolveResult& r) {
   // at 1e-3, 1024 random at 1e-4); eps_near^1.5 by 1e-5 of it against the eps_near^2 used
   // before, for fewer near pairs to correct (perf/RESULTS.md).
   const NearLists near_obs = find_near(mesh, mesh.z, std::pow(eps_near, 1.5), true);
-  // Circles: the interpolant's coefficients once per particle, then O(n) per target.
-  std::vector<std::vector<complex>> coeff(M);
-  tbb::parallel_for(std::size_t{0}, M, [&](std::size_t k) {
-    const Element& e = mesh.elements[mesh.element_of_node[mesh.particle_begin[k]]];
-    if (e.kind == Element::Kind::circle)
-      coeff[k] = circle_coefficients(e.theta0, {density.data() + e.begin, e.count});
-  });
-  // "Exact minus point sum" of element el at node t, applied to the densities.
+  // "Exact minus point sum" of element el at node t, applied to the densities. Another
+  // particle's circle, seen from a node outside it, in closed form
+  // (circle_gradient_correction); anything else through correction_weights.
   auto correction = [&](const Element& el, std::size_t t, double* p, complex& g,
                         std::vector<double>& pw, std::vector<complex>& gw) {
     if (gw.size() < el.count) gw.resize(el.count), pw.resize(el.count);
@@ -315,21 +310,15 @@ void Solver::Impl::observables(SolveResult& r) {
     double pe = 0;
     complex ge = 0;
     const std::span<double> pws = p ? std::span(pw.data(), el.count) : std::span<double>{};
-    if (el.kind == Element::Kind::circle && on < 0) {
-      circle_field(el.c, el.radius, coeff[el.owner], mesh.z[t], p ? &pe : nullptr, ge);
-      point_weights({mesh.z.data() + el.begin, el.count}, {mesh.ds.data() + el.begin, el.count},
-                    {mesh.nu.data() + el.begin, el.count}, el.layer, mesh.z[t], pws,
-                    {gw.data(), el.count});
-      for (std::uint32_t j = 0; j < el.count; ++j) {
-        ge -= gw[j] * u[j];
-        if (p) pe -= pw[j] * u[j];
-      }
-    } else {
+    if (el.kind == Element::Kind::circle && !p && on < 0 &&
+        std::norm(mesh.z[t] - el.c) > el.radius * el.radius)
+      circle_gradient_correction(el.c, el.radius, {mesh.nu.data() + el.begin, el.count}, mesh.z[t],
+                                 {gw.data(), el.count});
+    else
       correction_weights(mesh, el, mesh.z[t], on, pws, {gw.data(), el.count});
-      for (std::uint32_t j = 0; j < el.count; ++j) {
-        ge += gw[j] * u[j];
-        if (p) pe += pw[j] * u[j];
-      }
+    for (std::uint32_t j = 0; j < el.count; ++j) {
+      ge += gw[j] * u[j];
+      if (p) pe += pw[j] * u[j];
     }
     g += ge;
     if (p) *p += pe;
@@ -343,9 +332,12 @@ void Solver::Impl::observables(SolveResult& r) {
     const std::size_t b = mesh.particle_begin[k], e = mesh.particle_begin[k + 1];
     const std::size_t nk = e - b;
     std::vector<double> pw(16);
-    std::vector<complex> gw(std::max<std::size_t>(nk, 16)), own(nk, 0.0);
-    const std::span<const complex> own_z(mesh.z.data() + b, nk), own_nu(mesh.nu.data() + b, nk);
-    const std::span<const double> own_ds(mesh.ds.data() + b, nk), own_eta(density.data() + b, nk);
+    std::vector<complex> gw(std::max<std::size_t>(nk, 16)), own(nk, 0.0), own_points(nk);
+    const std::span<const complex> own_nu(mesh.nu.data() + b, nk);
+    const std::span<const double> own_eta(density.data() + b, nk);
+    // The FMM's point sum of the particle's own nodes, to be removed: equispaced nodes
+    // with equal weights in both discretizations, so in closed form.
+    circle_point_self_sum(own_nu, own_eta, own_points);
     // Both discretizations put equispaced nodes on the circle (arc midpoints for the
     // panels), so the own principal-value field is the spectral one of the nodal values.
     const Element& first = mesh.elements[mesh.element_of_node[b]];
@@ -353,10 +345,8 @@ void Solver::Impl::observables(SolveResult& r) {
       circle_self_gradient(first.kind == Element::Kind::circle ? first.theta0 : std::arg(own_nu[0]),
                            own_eta, own);
     for (std::size_t t = b; t < e; ++t) {
-      complex g = grad_full[t] + g0;
       // Remove the FMM's point sum of the particle's own nodes ...
-      point_weights(own_z, own_ds, own_nu, Layer::single, mesh.z[t], {}, {gw.data(), nk});
-      for (std::size_t j = 0; j < nk; ++j) g -= gw[j] * density[b + j];
+      complex g = grad_full[t] + g0 - own_points[t - b];
       // ... and replace the point sums of other near elements by exact integrals.
       for (auto ei : near_obs.of(t)) {
         const Element& el = mesh.elements[ei];

@@ -104,6 +104,62 @@ TEST_CASE("circle_weights: the nodes' directions given or computed, the same wei
                   std::invalid_argument);
 }
 
+TEST_CASE("circle_gradient_correction: exact minus point weights in closed form") {
+  const complex c(-0.4, 0.9);
+  const double R = 0.7;
+  for (int n : {16, 72}) {
+    std::vector<complex> unit(n), nodes(n);
+    std::vector<double> ds(n, 2 * pi * R / n);
+    for (int j = 0; j < n; ++j)
+      unit[j] = std::polar(1.0, 2 * pi * j / n), nodes[j] = c + R * unit[j];
+    // From far out to a 1e-6 R gap, at angles on and between the nodes.
+    for (double r : {3.0, 1.3, 1.04, 1.001, 1 + 1e-6})
+      for (double angle : {0.0, pi / n, 1.234}) {
+        const complex z = c + r * R * std::polar(1.0, angle);
+        std::vector<double> p(n), pp(n);
+        std::vector<complex> exact(n), point(n), corr(n);
+        circle_weights(c, R, 0.0, n, z, -1, p, exact, unit);
+        point_weights(nodes, ds, unit, Layer::single, z, pp, point);
+        circle_gradient_correction(c, R, unit, z, corr);
+        double scale = 0, err = 0;
+        for (int j = 0; j < n; ++j) {
+          scale = std::max(scale, std::abs(point[j]));
+          err = std::max(err, std::abs(corr[j] - (exact[j] - point[j])));
+        }
+        CAPTURE(n);
+        CAPTURE(r);
+        CAPTURE(angle);
+        // Both sides are conditioned by |1 - s| >= (r - 1) / r: rounding in z - w.
+        CHECK(err <= 1e-14 * scale * (1 + r / (r - 1)));
+      }
+  }
+  std::vector<complex> unit(8, 1.0), g(8);
+  CHECK_THROWS_AS(circle_gradient_correction(0.0, 1.0, unit, 0.5, g), std::invalid_argument);
+}
+
+TEST_CASE("circle_point_self_sum: the point sum of a circle's own nodes in closed form") {
+  const complex c(0.2, -0.3);
+  const double R = 1.7;
+  for (int n : {8, 16, 72, 104}) {
+    std::vector<complex> unit(n), nodes(n), sum(n);
+    std::vector<double> ds(n, 2 * pi * R / n), eta(n);
+    for (int j = 0; j < n; ++j) {
+      unit[j] = std::polar(1.0, 0.3 + 2 * pi * j / n), nodes[j] = c + R * unit[j];
+      eta[j] = std::cos(3.0 * j) + 0.2 * j;
+    }
+    circle_point_self_sum(unit, eta, sum);
+    for (int t = 0; t < n; ++t) {
+      std::vector<complex> gw(n);
+      point_weights(nodes, ds, unit, Layer::single, nodes[t], {}, gw);
+      complex ref = 0;
+      for (int j = 0; j < n; ++j) ref += gw[j] * eta[j];
+      CAPTURE(n);
+      CAPTURE(t);
+      CHECK(std::abs(sum[t] - ref) < 1e-12 * (1 + std::abs(ref)));
+    }
+  }
+}
+
 TEST_CASE("circle_weights on a node: principal value, and the self gradient formula") {
   const int n = 16;
   const double R = 0.8;
