@@ -299,9 +299,8 @@ void Solver::Impl::observables(SolveResult& r) {
   // at 1e-3, 1024 random at 1e-4); eps_near^1.5 by 1e-5 of it against the eps_near^2 used
   // before, for fewer near pairs to correct (perf/RESULTS.md).
   const NearLists near_obs = find_near(mesh, mesh.z, std::pow(eps_near, 1.5), true);
-  // "Exact minus point sum" of element el at node t, applied to the densities. Another
-  // particle's circle, seen from a node outside it, in closed form
-  // (circle_gradient_correction); anything else through correction_weights.
+  // "Exact minus point sum" of element el at node t, applied to the densities (another
+  // particle's circle seen from outside in closed form: correction_weights).
   auto correction = [&](const Element& el, std::size_t t, double* p, complex& g,
                         std::vector<double>& pw, std::vector<complex>& gw) {
     if (gw.size() < el.count) gw.resize(el.count), pw.resize(el.count);
@@ -310,12 +309,7 @@ void Solver::Impl::observables(SolveResult& r) {
     double pe = 0;
     complex ge = 0;
     const std::span<double> pws = p ? std::span(pw.data(), el.count) : std::span<double>{};
-    if (el.kind == Element::Kind::circle && !p && on < 0 &&
-        std::norm(mesh.z[t] - el.c) > el.radius * el.radius)
-      circle_gradient_correction(el.c, el.radius, {mesh.nu.data() + el.begin, el.count}, mesh.z[t],
-                                 {gw.data(), el.count});
-    else
-      correction_weights(mesh, el, mesh.z[t], on, pws, {gw.data(), el.count});
+    correction_weights(mesh, el, mesh.z[t], on, pws, {gw.data(), el.count});
     for (std::uint32_t j = 0; j < el.count; ++j) {
       ge += gw[j] * u[j];
       if (p) pe += pw[j] * u[j];
