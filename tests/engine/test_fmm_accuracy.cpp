@@ -54,6 +54,30 @@ const char* mode_name(int m) {
   return m == 0 ? "charges" : m == 1 ? "dipoles" : "both";
 }
 
+// The boundary-integral pattern: charges on one set of points and dipoles on another,
+// a band x < 0.3 standing for the walls (`band[i]`), random strengths.
+struct BandSources {
+  std::vector<double> q;
+  std::vector<complex> d;
+  std::vector<std::uint8_t> band;
+};
+BandSources band_sources(const testing::PointSet& p, unsigned seed) {
+  const std::size_t n = p.size();
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> U(-1, 1);
+  BandSources s{std::vector<double>(n, 0.0), std::vector<complex>(n, 0.0),
+                std::vector<std::uint8_t>(n, 0)};
+  for (std::size_t i = 0; i < n; ++i) {
+    if (p.x[i] < 0.3) {
+      s.d[i] = {U(rng), U(rng)};
+      s.band[i] = 1;
+    } else {
+      s.q[i] = U(rng);
+    }
+  }
+  return s;
+}
+
 }  // namespace
 
 TEST_CASE("fmm accuracy: below eps against the direct sum") {
@@ -172,19 +196,7 @@ TEST_CASE("fmm: potential at some targets only; mixed source leaves") {
   // wanted potentials stay below eps; the others read NaN.
   const auto p = testing::make_points("clusters", 4000, 11);
   const std::size_t n = p.size();
-  std::mt19937_64 rng(12);
-  std::uniform_real_distribution<double> U(-1, 1);
-  std::vector<double> q(n, 0.0);
-  std::vector<complex> d(n, 0.0);
-  std::vector<std::uint8_t> wanted(n, 0);
-  for (std::size_t i = 0; i < n; ++i) {
-    if (p.x[i] < 0.3) {  // a band of dipole sources whose potential is read
-      d[i] = {U(rng), U(rng)};
-      wanted[i] = 1;
-    } else {
-      q[i] = U(rng);
-    }
-  }
+  const auto [q, d, wanted] = band_sources(p, 12);  // the band's potential is read
   for (double eps : {1e-4, 1e-9}) {
     FmmEvaluator f({p.x, p.y}, {.eps = eps, .threads = 2});
     f.potential_only_at(wanted);
@@ -218,20 +230,12 @@ TEST_CASE("fmm: per-target outputs, potential only on one set and gradient only 
   // stays below eps and each one not wanted reads NaN.
   const auto p = testing::make_points("clusters", 4000, 13);
   const std::size_t n = p.size();
-  std::mt19937_64 rng(14);
-  std::uniform_real_distribution<double> U(-1, 1);
-  std::vector<double> q(n, 0.0);
-  std::vector<complex> d(n, 0.0);
-  std::vector<std::uint8_t> want(n, FmmEvaluator::gradient_output);
-  for (std::size_t i = 0; i < n; ++i) {
-    if (p.x[i] < 0.3) {
-      d[i] = {U(rng), U(rng)};
-      want[i] = FmmEvaluator::potential_output;
-    } else {
-      q[i] = U(rng);
-    }
-    if (i % 7 == 0) want[i] = FmmEvaluator::potential_output | FmmEvaluator::gradient_output;
-  }
+  const auto [q, d, band] = band_sources(p, 14);
+  std::vector<std::uint8_t> want(n);
+  for (std::size_t i = 0; i < n; ++i)
+    want[i] = i % 7 == 0 ? FmmEvaluator::potential_output | FmmEvaluator::gradient_output
+              : band[i]  ? FmmEvaluator::potential_output
+                         : FmmEvaluator::gradient_output;
   for (double eps : {1e-4, 1e-9}) {
     FmmEvaluator f({p.x, p.y}, {.eps = eps, .threads = 2});
     f.outputs_at(want);

@@ -40,7 +40,7 @@ import xml.etree.ElementTree as ET
 import h5py
 import numpy as np
 
-from check_run import mrfluid, text  # beside this file
+from check_run import kill_when, mrfluid, text  # beside this file
 
 # Seconds, not more: a coarse solver (the same numbers are compared whatever the accuracy)
 # and the threads of CI.
@@ -178,19 +178,8 @@ def check_kill_before_first_step(exe, case):
         assert len(ref_steps) >= 3, ref_steps
         for attempt in range(5):
             shutil.rmtree(out, ignore_errors=True)
-            p = subprocess.Popen([exe, "run", case, "--out", out, *sets],
-                                 stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-            try:
-                deadline = time.monotonic() + 300
-                while time.monotonic() < deadline and p.poll() is None and \
-                        not os.path.exists(os.path.join(out, "checkpoint.h5")):
-                    time.sleep(0.002)
-                p.send_signal(signal.SIGKILL)
-                p.wait()
-            finally:
-                if p.poll() is None:
-                    p.kill()
-                    p.wait()
+            kill_when([exe, "run", case, "--out", out, *sets],
+                      lambda: os.path.exists(os.path.join(out, "checkpoint.h5")), interval=0.002)
             if os.path.exists(os.path.join(out, "checkpoint.h5")) and accepted_rows(out) == 0:
                 break
         else:

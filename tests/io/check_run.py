@@ -17,9 +17,11 @@ import csv
 import json
 import math
 import os
+import signal
 import subprocess
 import sys
 import tempfile
+import time
 import tomllib
 
 import h5py
@@ -38,6 +40,25 @@ def mrfluid(exe, *args, expect=0):
     if expect == 2:
         assert p.stderr.startswith("mrfluid: error: "), p.stderr
     return p
+
+
+def kill_when(cmd, ready, interval=0.02, timeout=300, stderr=subprocess.DEVNULL):
+    """Starts `cmd`, polls `ready()` every `interval` seconds and kills the process with
+    SIGKILL once it holds (or after `timeout`). Returns whether it was still running when
+    the kill came; the process is gone either way."""
+    p = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=stderr)
+    try:
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline and p.poll() is None and not ready():
+            time.sleep(interval)
+        alive = p.poll() is None
+        p.send_signal(signal.SIGKILL)
+        p.wait()
+        return alive
+    finally:
+        if p.poll() is None:
+            p.kill()
+            p.wait()
 
 
 def text(value):

@@ -17,7 +17,6 @@ Needs h5py (python3-h5py).
 import json
 import os
 import shutil
-import signal
 import subprocess
 import sys
 import tempfile
@@ -27,7 +26,7 @@ import tomllib
 import h5py
 import numpy as np
 
-from check_run import check_outputs  # beside this file
+from check_run import check_outputs, kill_when  # beside this file
 
 SEED_T1 = {0.10: 0.025, 0.20: 0.0057, 0.30: 0.0025}  # SPEC §6, for the quick cases
 VARYING = {"wall_seconds", "runs_started"}  # what may differ between invocations
@@ -113,27 +112,17 @@ def check_study_outputs(out, plan):
 
 def kill_early(exe, args, out):
     """Starts the study and SIGKILLs it once some run has a few rows of observables."""
-    p = subprocess.Popen([exe, "study", *args], stdout=subprocess.DEVNULL,
-                         stderr=subprocess.DEVNULL)
-    try:
-        deadline = time.monotonic() + 300
-        while time.monotonic() < deadline and p.poll() is None:
-            rows = 0
-            for d in (os.listdir(out) if os.path.isdir(out) else []):
-                csv = os.path.join(out, d, "observables.csv")
-                if os.path.exists(csv):
-                    with open(csv) as f:
-                        rows = max(rows, f.read().count("\n") - 1)
-            if rows >= 6:
-                break
-            time.sleep(0.02)
-        assert p.poll() is None, "the study ended before it could be killed"
-        p.send_signal(signal.SIGKILL)
-        p.wait()
-    finally:
-        if p.poll() is None:
-            p.kill()
-            p.wait()
+    def rows():
+        most = 0
+        for d in (os.listdir(out) if os.path.isdir(out) else []):
+            csv = os.path.join(out, d, "observables.csv")
+            if os.path.exists(csv):
+                with open(csv) as f:
+                    most = max(most, f.read().count("\n") - 1)
+        return most
+
+    assert kill_when([exe, "study", *args], lambda: rows() >= 6), \
+        "the study ended before it could be killed"
     done = [d for d in os.listdir(out) if os.path.exists(os.path.join(out, d, "summary.json"))]
     assert len(done) < 6, "every run had finished: nothing was cut short"
 
