@@ -85,13 +85,15 @@ def steps_and_positions(out):
         return list(p["step"][:]), p["value"][:], list(h5["observables/mu_eff/step"][:])
 
 
-def kill_at_random(exe, args, out, rng, log):
+def kill_at_random(exe, args, out, rng, log, span):
     """Starts `mrfluid run args`, waits for a few accepted steps, waits a random moment
-    more and kills it with SIGKILL. Returns False if the run ended first (nothing to kill:
-    the caller retries with other draws), and also if the kill came after the run had
-    written its summary, its last act before exiting: that run had finished."""
+    more (up to half of `span`, what the whole run took uninterrupted: machines and
+    versions differ in speed) and kills it with SIGKILL. Returns False if the run ended
+    first (nothing to kill: the caller retries with other draws), and also if the kill
+    came after the run had written its summary, its last act before exiting: that run
+    had finished."""
     min_rows = rng.randint(1, 5)
-    delay = rng.uniform(0.0, 1.0)
+    delay = rng.uniform(0.0, 0.5) * span
     with open(log, "ab") as err:
         p = subprocess.Popen([exe, "run", *args], stdout=subprocess.DEVNULL, stderr=err)
     try:
@@ -118,14 +120,16 @@ def check_kill(exe, case):
     rng = random.Random(20240501)  # seeded: the same kill moments on every run of the test
     with tempfile.TemporaryDirectory() as tmp:
         reference, out = os.path.join(tmp, "reference"), os.path.join(tmp, "killed")
+        start = time.monotonic()
         mrfluid(exe, case, "--out", reference, *FAST, *SETS)
+        span = time.monotonic() - start
         ref_steps, ref_positions, ref_mu = steps_and_positions(reference)
         ref_rows = csv_rows(reference)
 
         log = os.path.join(tmp, "stderr.txt")
         for attempt in range(5):  # retry-safe: a draw that comes too late is drawn again
             shutil.rmtree(out, ignore_errors=True)
-            if kill_at_random(exe, [case, "--out", out, *FAST, *SETS], out, rng, log):
+            if kill_at_random(exe, [case, "--out", out, *FAST, *SETS], out, rng, log, span):
                 break
         else:
             raise AssertionError("the run always ended before the kill")
@@ -135,7 +139,7 @@ def check_kill(exe, case):
         # Resume, kill the continued run too if it gives the chance, resume again. When
         # the continued run ends before its kill, it has finished the job itself: there is
         # nothing left to resume, and the log below still shows that it continued.
-        if kill_at_random(exe, ["--resume", out, "--threads", "2"], out, rng, log):
+        if kill_at_random(exe, ["--resume", out, "--threads", "2"], out, rng, log, span):
             check_readable(out)
             assert not os.path.exists(os.path.join(out, "summary.json"))
             p = mrfluid(exe, "--resume", out, "--threads", "2")
