@@ -44,11 +44,18 @@ TEST_CASE("serial worker: post() does not wait for the job it queues") {
 }
 
 TEST_CASE("serial worker: a failed job stops the ones after it and reaches the caller") {
+  // The first job waits until all three are posted, so that the failure cannot reach the
+  // third post (that path is the next test's) and must come back from drain().
   SerialWorker w;
   std::vector<int> seen;
-  w.post([&] { seen.push_back(1); });
+  std::promise<void> all_posted;
+  w.post([&, f = all_posted.get_future().share()] {
+    f.wait();
+    seen.push_back(1);
+  });
   w.post([] { throw std::runtime_error("trajectory.h5: disk full"); });
   w.post([&] { seen.push_back(3); });  // a checkpoint after the failed output: never
+  all_posted.set_value();
   std::string message;
   try {
     w.drain();
