@@ -56,8 +56,21 @@ double project_on_contacts(std::span<const ContactRow> rows, std::span<Vec2> u, 
     }
     return worst;
   };
+  // A sweep measures each row before its own update, which later rows can undo: done
+  // when the rows also hold after it.
+  auto swept_to_tolerance = [&] { return sweep() <= tol && worst_violation(rows, u) <= tol; };
   for (int s = 0; s < 50; ++s)
-    if (sweep() <= tol) return worst_violation(rows, u);
+    if (swept_to_tolerance()) return worst_violation(rows, u);
+  // Where the Newton steps below fail, the sweeps go on from here: their multipliers are
+  // never negative and each sweep brings them nearer the optimum.
+  const std::vector<double> lambda_swept = lambda;
+  const std::vector<Vec2> u_swept(u.begin(), u.end());
+  // With no row's allowance negative, u = 0 is feasible: the nearest u is no further
+  // from u0 than u0 is from 0.
+  bool zero_feasible = true;
+  for (const auto& r : rows) zero_feasible = zero_feasible && r.a >= 0;
+  double bound = 0;
+  for (const auto& x : u0) bound += x[0] * x[0] + x[1] * x[1];
 
   // Primal-dual active set (Hintermueller, Ito & Kunisch 2002) from the sweeps'
   // multipliers: the active rows hold with equality, the others carry no multiplier. On
@@ -104,13 +117,25 @@ double project_on_contacts(std::span<const ContactRow> rows, std::span<Vec2> u, 
       lambda[i] = index[i] < m ? la[int(index[i])] : 0.0;
       if (lambda[i] != 0) push(rows[i], lambda[i], u);
     }
-    if (const double worst = worst_violation(rows, u); worst <= tol) return worst;
+    const double worst = worst_violation(rows, u);
+    if (worst > tol) continue;
+    // Feasible. On a degenerate set the multipliers are not unique and may pull a little
+    // at the nearest u; but on a set of more rows than the cluster has freedoms, with
+    // allowances that disagree, the ridge makes multipliers of 1e10 either sign, whose
+    // pushes can send a particle off at 1e8 while every row holds (the seed's 10 % case
+    // at 22.9 tau: 1105 speculative rows, f0 of 6.7e7 R / tau). Such a u is further from
+    // u0 than a feasible u = 0 would be.
+    double distance = 0;
+    for (std::size_t k = 0; k < N; ++k)
+      distance += std::pow(u[k][0] - u0[k][0], 2) + std::pow(u[k][1] - u0[k][1], 2);
+    if (!zero_feasible || distance <= bound * (1 + 1e-12)) return worst;
   }
-  // Not feasible yet: drop the pulls (negative multipliers) and sweep from there.
-  for (std::size_t i = 0; i < m; ++i)
-    if (lambda[i] < 0) push(rows[i], -lambda[i], u), lambda[i] = 0;
-  for (int s = 0; s < 1000; ++s)
-    if (sweep() <= tol) break;
+  // No Newton step ended it: sweep on from the sweeps' own multipliers (those of the
+  // Newton steps can be far off), as long as it takes.
+  std::copy(u_swept.begin(), u_swept.end(), u.begin());
+  lambda = lambda_swept;
+  for (int s = 0; s < 100000; ++s)
+    if (swept_to_tolerance()) break;
   return worst_violation(rows, u);
 }
 

@@ -14,7 +14,9 @@
 // approaching, and that run's steps fell to 1e-6 tau. So the sweeps are followed by
 // Newton steps on the active set, where the multipliers solve
 // (J_A J_A^T) lambda_A = -(J_A u0 + a_A) exactly (sparse LDL^T): rows whose multiplier
-// comes out negative leave the set, violated rows join it.
+// comes out negative leave the set, violated rows join it. Where they do not end in
+// a feasible u (sets of more rows than freedoms whose allowances disagree), the sweeps
+// go on from their own multipliers until the rows hold.
 #include <cstddef>
 #include <limits>
 #include <mrfluid/bem/solver.hpp>

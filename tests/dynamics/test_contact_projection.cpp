@@ -174,3 +174,46 @@ TEST_CASE("a step's speculative contacts follow the motion the touching contacts
   }
   CHECK(found);
 }
+
+TEST_CASE("speculative rows reaching far across a jammed packing: the nearest velocities") {
+  // A long step's speculative rows join pairs many radii apart, each allowed to approach
+  // at (gap - gap_min) / h: far more rows than freedoms, with allowances that disagree.
+  // The Newton steps then met singular sets whose multipliers reached 1e10 of either
+  // sign, and the sweeps that followed from them left rows violated by 1e2-1e5 and
+  // speeds of 1e4-1e5 (the seed's 10 % case at 22.9 tau: 6.7e7 R / tau).
+  for (const auto& [reach, seed] : {std::pair{6.0, 1}, {8.0, 3}}) {
+    CAPTURE(reach);
+    const auto p = packing(seed == 3 ? 6 : 10, seed == 3 ? 20 : 10, 0.04);
+    const double gap_min = 0.04, h = 0.4;
+    std::vector<ContactRow> rows;
+    for (const auto& c : bem::close_pairs(p, reach)) {
+      const double dx = p.particles[c.l].x - p.particles[c.k].x;
+      const double dy = p.particles[c.l].y - p.particles[c.k].y;
+      const double d = std::hypot(dx, dy);
+      rows.push_back({.k = c.k,
+                      .l = c.l,
+                      .n = {dx / d, dy / d},
+                      .a = c.gap < 0.045 ? 0.0 : (c.gap - gap_min) / h});
+    }
+    for (std::size_t k = 0; k < p.particles.size(); ++k)
+      if (p.particles[k].y - 1 < 0.05) rows.push_back({.k = k, .n = {0, -1}, .a = 0});
+    REQUIRE(rows.size() > 8 * p.particles.size());
+    std::mt19937 rng{unsigned(seed)};
+    std::normal_distribution<double> g(0, 1);
+    std::vector<Vec2> v0(p.particles.size());
+    for (auto& v : v0) v = {100 * g(rng), 100 * g(rng) - 200};
+    auto v = v0;
+    const double worst = dynamics::project_on_contacts(rows, v);
+    double scale = 0, moved = 0, from_zero = 0;
+    for (std::size_t k = 0; k < v.size(); ++k) {
+      scale = std::max({scale, std::abs(v0[k][0]), std::abs(v0[k][1])});
+      moved += std::pow(v[k][0] - v0[k][0], 2) + std::pow(v[k][1] - v0[k][1], 2);
+      from_zero += v0[k][0] * v0[k][0] + v0[k][1] * v0[k][1];
+    }
+    CHECK(worst <= 1e-12 * scale);
+    for (const auto& r : rows) CHECK(slack(r, v) >= -1e-12 * scale);
+    // Every allowance is >= 0, so standing still is feasible: the nearest velocities
+    // are no further from v0 than that.
+    CHECK(moved <= from_zero * (1 + 1e-12));
+  }
+}
