@@ -75,7 +75,7 @@ double project_on_contacts(std::span<const ContactRow> rows, std::span<Vec2> u, 
   // Primal-dual active set (Hintermueller, Ito & Kunisch 2002) from the sweeps'
   // multipliers: the active rows hold with equality, the others carry no multiplier. On
   // the degenerate programmes of jammed clusters the sets can cycle once feasible, so
-  // the first feasible iterate ends it.
+  // the first feasible iterate ends it, unless it is implausibly far (below).
   std::vector<int> active(m, 0), next_active(m, 0);
   std::vector<std::vector<std::pair<std::size_t, Vec2>>> at(N);  // active rows per particle
   for (int it = 0; it < 30; ++it) {
