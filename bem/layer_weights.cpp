@@ -173,21 +173,40 @@ void circle_weights(complex c, double R, double theta0, int n, complex z, int on
   const complex zeta = on_node >= 0 ? std::conj(direction(on_node)) : R / dz;
   const double logr = on_node >= 0 ? std::log(R) : std::log(std::abs(dz));
   const complex zeta_theta0_M = exterior ? std::pow(zeta * std::polar(1.0, theta0), M) : 0.0;
+  if (exterior && !pot.empty()) {
+    // Each node's interpolating trigonometric polynomial has coefficients
+    // a_m = e^{-i m th} / n (|m| < M), half that at the Nyquist mode |m| = M, so the
+    // potential is R/n (log r - sum_m a_m Re s^m / m) with s = zeta e^{i th}. The loop over
+    // the nodes is the inner one: their powers are independent recurrences, which
+    // vectorise, where one node's chain of M complex products waits on each product (a
+    // wall node's weights near a chain's end particle were 4 % of the seed's 10 % case).
+    thread_local std::vector<double> buffer;
+    buffer.resize(5 * std::size_t(n));
+    double* __restrict sr = buffer.data();
+    double* __restrict si = sr + n;
+    double* __restrict pr = si + n;
+    double* __restrict pi = pr + n;
+    double* __restrict sum_log = pi + n;
+    for (int j = 0; j < n; ++j) {
+      const complex s = zeta * direction(j);
+      sr[j] = s.real(), si[j] = s.imag();
+      pr[j] = 1, pi[j] = 0, sum_log[j] = 0;
+    }
+    for (int m = 1; m <= M; ++m) {
+      const double cm = m == M ? 0.5 : 1.0;
+      for (int j = 0; j < n; ++j) {
+        const double re = pr[j] * sr[j] - pi[j] * si[j];
+        pi[j] = pr[j] * si[j] + pi[j] * sr[j];
+        pr[j] = re;
+        sum_log[j] += cm * re / m;
+      }
+    }
+    for (int j = 0; j < n; ++j) pot[std::size_t(j)] = R / n * (logr - sum_log[j]);
+  }
   for (int j = 0; j < n; ++j) {
     const complex e_th = direction(j);  // e^{i th}
-    // Each node's interpolating trigonometric polynomial has coefficients
-    // a_m = e^{-i m th} / n (|m| < M), half that at the Nyquist mode |m| = M.
     if (exterior) {
       const complex s = zeta * e_th;
-      if (!pot.empty()) {
-        complex sm = 1;
-        double sum_log = 0;
-        for (int m = 1; m <= M; ++m) {
-          sm *= s;
-          sum_log += (m == M ? 0.5 : 1.0) * sm.real() / m;
-        }
-        pot[j] = R / n * (logr - sum_log);
-      }
       if (!grad.empty()) {
         // sum_{m=1}^{M} s^m - s^M / 2 in closed form: the gradient, all a particle
         // target needs, in O(n) per element instead of O(n^2). s^M = (zeta e^{i theta0})^M

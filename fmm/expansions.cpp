@@ -118,7 +118,7 @@ MRF_KERNEL_CLONES void m2l_gather(const ExpansionTables& t, std::span<const M2LS
   alignas(64) double MR[128][batch], MI[128][batch];  // multipoles, transposed
   alignas(64) double A[128][2 * batch], B[128][2 * batch];
   alignas(64) double rr[batch], ri[batch], dr[batch], di[batch], a0[batch];
-  alignas(64) double pr[batch], pi[batch];
+  alignas(64) double pr[batch], pi[batch], r2[batch];
   double b0 = 0;
   for (std::size_t first = 0; first < sources.size(); first += batch) {
     const int n = static_cast<int>(std::min<std::size_t>(batch, sources.size() - first));
@@ -131,12 +131,15 @@ MRF_KERNEL_CLONES void m2l_gather(const ExpansionTables& t, std::span<const M2LS
       dr[j] = down.real();
       di[j] = down.imag();
       a0[j] = src.multipole[0].real();
-      b0 += 0.5 * a0[j] * std::log(std::norm(z0));
+      r2[j] = std::norm(z0);
       for (int k = 1; k < p; ++k) {
         MR[k][j] = src.multipole[k].real();
         MI[k][j] = src.multipole[k].imag();
       }
     }
+    // The logarithms in a loop of their own, which libmvec vectorises (one scalar log
+    // per source was 2 % of a dynamics run).
+    for (int j = 0; j < n; ++j) b0 += 0.5 * a0[j] * std::log(r2[j]);
     // alpha_k = â_k r^k
     for (int j = 0; j < n; ++j) {
       pr[j] = 1.0;
