@@ -256,11 +256,20 @@ void circle_gradient_correction(complex c, double R, std::span<const complex> un
     throw std::invalid_argument("circle_gradient_correction: the point is not outside");
   // s_j^M = (zeta e^{i theta_0})^M (-1)^j, since M 2 pi / n = pi.
   const complex sM0 = std::pow(zeta * unit[0], int(n / 2));
-  const complex scale = -zeta / (2.0 * double(n));
+  // In real arithmetic, one real division per node: std::complex's division and
+  // products do not vectorise (this loop was 4 % of the seed's 10 % case).
+  const complex a = -zeta * sM0 / (2.0 * double(n));  // scale s_0^M
+  const double zr = zeta.real(), zi = zeta.imag(), ar = a.real(), ai = a.imag();
+  const complex* __restrict u = unit.data();
+  complex* __restrict g = grad.data();
   for (std::size_t j = 0; j < n; ++j) {
-    const complex s = zeta * unit[j];
-    const complex sM = j % 2 ? -sM0 : sM0;
-    grad[j] = std::conj(scale * sM * (1.0 + s) / (1.0 - s));
+    const double sr = zr * u[j].real() - zi * u[j].imag();
+    const double si = zr * u[j].imag() + zi * u[j].real();
+    // (1 + s) / (1 - s) = (1 + s) conj(1 - s) / |1 - s|^2 = (1 - |s|^2 + 2 i Im s) / |1 - s|^2
+    const double inv = 1.0 / ((1 - sr) * (1 - sr) + si * si);
+    const double qr = (1 - sr * sr - si * si) * inv, qi = 2 * si * inv;
+    const double sign = j % 2 ? -1.0 : 1.0;
+    g[j] = complex(sign * (ar * qr - ai * qi), -sign * (ar * qi + ai * qr));
   }
 }
 
@@ -275,9 +284,10 @@ void point_weights(std::span<const complex> nodes, std::span<const double> ds,
       continue;
     }
     const double s = inv_2pi * ds[j];
-    const complex inv = 1.0 / d;
+    const double r2 = std::norm(d);
+    const complex inv = std::conj(d) / r2;
     if (layer == Layer::single) {
-      if (!pot.empty()) pot[j] = s * std::log(std::abs(d));
+      if (!pot.empty()) pot[j] = s * 0.5 * std::log(r2);
       if (!grad.empty()) grad[j] = std::conj(s * inv);
     } else {
       if (!pot.empty()) pot[j] = -s * (nu[j] * inv).real();
