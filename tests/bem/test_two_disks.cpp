@@ -3,9 +3,11 @@
 // discretizations measured from successive refinements.
 #include <doctest/doctest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <mrfluid/bem/discretization.hpp>
 #include <mrfluid/bem/solver.hpp>
+#include <numbers>
 #include <vector>
 
 using namespace mrf::bem;
@@ -77,35 +79,45 @@ TEST_CASE("two disks at 4% gap, mu_r = 2000: the auto resolution meets its accur
 }
 
 TEST_CASE("fourier converges exponentially, the seed's panels at least as O(N^-2)") {
-  for (double gap : {0.1, 0.04}) {
-    const auto p = pair(gap, 2000, true);
-    const double ref = force_on_second(p, Discretization::fourier, 384, true, 1e-13);
-    // Fourier: each 16 more nodes cut the error by at least the predicted rho^16 / 2
-    // (rho from the bipolar foci), until rounding.
-    const double rho = fourier_decay(gap);
-    std::vector<double> err;
-    for (int n = 32; n <= 160; n += 16)
-      err.push_back(std::abs(force_on_second(p, Discretization::fourier, n, true) - ref));
-    CAPTURE(gap);
-    int checked = 0;
-    for (std::size_t i = 1; i < err.size(); ++i)
-      if (err[i - 1] > 1e-10 * std::abs(ref)) {
-        CAPTURE(i);
-        CHECK(err[i] < 2 * std::pow(rho, 16) * err[i - 1] + 1e-12 * std::abs(ref));
-        ++checked;
+  // The issue's gaps and contrasts, each with its own refinement range.
+  for (double mu_r : {10.0, 2000.0})
+    for (double gap : {1.0, 0.1, 0.04, 0.01}) {
+      CAPTURE(mu_r);
+      CAPTURE(gap);
+      const auto p = pair(gap, mu_r, true);
+      const double ref = force_on_second(p, Discretization::fourier, 384, true, 1e-13);
+      // Fourier: each `step` more nodes cut the error by at least the predicted
+      // rho^step / 2 (rho from the bipolar foci), until rounding. Wide gaps converge in
+      // a few nodes, so they are refined in smaller steps to be measured at all.
+      const double rho = fourier_decay(gap);
+      const int step = std::clamp(8 * int(std::log(1e-4) / std::log(rho) / 8), 8, 16);
+      std::vector<double> err;
+      for (int n = step; n <= 160; n += step)
+        err.push_back(std::abs(force_on_second(p, Discretization::fourier, n, true) - ref));
+      int checked = 0;
+      for (std::size_t i = 1; i < err.size(); ++i)
+        if (err[i - 1] > 1e-10 * std::abs(ref)) {
+          CAPTURE(i);
+          CHECK(err[i] < 2 * std::pow(rho, step) * err[i - 1] + 1e-12 * std::abs(ref));
+          ++checked;
+        }
+      CHECK(checked >= 3);
+      // Panels: the order measured between successive doublings, in the asymptotic
+      // range, which starts once a panel is no wider than a third of the gap (below
+      // about a tenth of it the force can even have the wrong sign; perf/RESULTS.md).
+      int n0 = 8;
+      while (2 * std::numbers::pi / n0 > gap / 3) n0 *= 2;
+      std::vector<double> perr;
+      for (int n : {n0, 2 * n0, 4 * n0})
+        perr.push_back(std::abs(force_on_second(p, Discretization::panel, n, true) - ref));
+      CHECK(perr[0] < 1e-2 * std::abs(ref));  // the range really is asymptotic
+      for (std::size_t i = 1; i < perr.size(); ++i) {
+        if (perr[i - 1] < 1e-11 * std::abs(ref)) break;  // converged to rounding
+        const double order = std::log2(perr[i - 1] / std::max(perr[i], 1e-300));
+        CAPTURE(order);
+        CHECK(order >= 2);
       }
-    CHECK(checked >= 3);
-    // Panels: the order measured between successive doublings, in the asymptotic range.
-    std::vector<double> perr;
-    for (int n : {512, 1024, 2048})
-      perr.push_back(std::abs(force_on_second(p, Discretization::panel, n, true) - ref));
-    for (std::size_t i = 1; i < perr.size(); ++i) {
-      if (perr[i - 1] < 1e-11 * std::abs(ref)) break;  // converged to rounding
-      const double order = std::log2(perr[i - 1] / std::max(perr[i], 1e-300));
-      CAPTURE(order);
-      CHECK(order >= 2);
     }
-  }
 }
 
 TEST_CASE("virtual work: the force is the derivative of the co-energy (SPEC §3.3)") {
