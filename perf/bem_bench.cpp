@@ -62,7 +62,7 @@ int main(int argc, char** argv) {
   bool reference = false, solve_only = false, no_mean_completion = false, no_cross_checks = false,
        no_relax = false;
   std::string disc = "fourier", positions;
-  int cluster_size = 8;
+  int cluster_size = 8, nodes = 0;
   std::size_t cluster_unknowns = 256;
   app.add_option("--count", count, "particles");
   app.add_option("--accuracy", accuracy, "target force accuracy");
@@ -72,6 +72,9 @@ int main(int argc, char** argv) {
   app.add_option("--mu-r", mu_r, "relative permeability");
   app.add_option("--seed", seed, "placement seed");
   app.add_option("--discretization", disc, "fourier | panel");
+  app.add_option("--nodes", nodes,
+                 "nodes (panels) per particle, the same on every particle (0: chosen from "
+                 "the accuracy and each particle's gap; panel: 64)");
   app.add_option(
       "--cluster-gap", cluster_gap,
       "preconditioner clusters within this gap, R (0: none, the default; 0.25 joins pairs)");
@@ -112,6 +115,7 @@ int main(int argc, char** argv) {
   for (int r = 0; r < repeat; ++r) {
     auto t0 = clock_type::now();
     mrf::bem::Solver solver(problem, {.discretization = mrf::bem::parse_discretization(disc),
+                                      .nodes_per_particle = nodes,
                                       .accuracy = accuracy,
                                       .tolerance = tolerance,
                                       .cluster_gap = cluster_gap,
@@ -131,10 +135,10 @@ int main(int argc, char** argv) {
     // for comparison with tables before 2026-12-17, at 0.01 accuracy, the solver's FMM
     // accuracy when the GMRES tolerance was accuracy / 10 (the tolerance has since
     // tightened with the number of particles, and with it the solver's FMM).
-    const auto nodes = solver.nodes();
-    std::vector<double> x(nodes.size()), y(nodes.size()), q(nodes.size(), 1.0), u(nodes.size());
-    std::vector<std::complex<double>> g(nodes.size());
-    for (std::size_t i = 0; i < nodes.size(); ++i) x[i] = nodes[i][0], y[i] = nodes[i][1];
+    const auto z = solver.nodes();
+    std::vector<double> x(z.size()), y(z.size()), q(z.size(), 1.0), u(z.size());
+    std::vector<std::complex<double>> g(z.size());
+    for (std::size_t i = 0; i < z.size(); ++i) x[i] = z[i][0], y[i] = z[i][1];
     auto time_fmm = [&](double eps) {
       mrf::FmmEvaluator fmm(sched, {x, y}, {}, {.eps = eps});
       fmm.evaluate({.charge = q}, u, g);  // warm
