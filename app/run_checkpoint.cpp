@@ -16,6 +16,7 @@ void each_counter(W& w, F&& f) {
   f("seconds.fmm_setup", w.solve.fmm_setup);
   f("seconds.near_field", w.solve.near_field);
   f("seconds.preconditioner", w.solve.preconditioner);
+  f("seconds.setup", w.solve.setup);
   f("seconds.gmres", w.solve.gmres);
   f("seconds.matvec", w.solve.matvec);
   f("seconds.block_solves", w.solve.block_solves);

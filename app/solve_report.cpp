@@ -34,6 +34,7 @@ nlohmann::json solve_times_json(const bem::SolveTimes& t) {
           {"fmm_setup", t.fmm_setup},
           {"near_field", t.near_field},
           {"preconditioner", t.preconditioner},
+          {"setup", t.setup},
           {"gmres", t.gmres},
           {"matvec", t.matvec},
           {"block_solves", t.block_solves},

@@ -14,9 +14,10 @@ namespace mrf::app {
 ///  "units"}; docs/config.md describes each.
 nlohmann::json solve_json(const io::Case& c, const bem::SolveResult& result);
 
-/// Seconds by stage: {"discretize", "fmm_setup", "near_field", "preconditioner", "gmres",
-/// "matvec" and "block_solves" (parts of gmres), "observables", "total"}; of one solve or summed
-/// over many.
+/// Seconds by stage: {"discretize", "fmm_setup", "near_field", "preconditioner", "setup"
+/// (the wall time of the four, the FMM plan built beside the near field), "gmres",
+/// "matvec" and "block_solves" (parts of gmres), "observables", "total" (setup + gmres +
+/// observables)}; of one solve or summed over many.
 nlohmann::json solve_times_json(const bem::SolveTimes& t);
 
 /// A few lines: the case, the solve's size and convergence, mu_eff, forces per particle

@@ -1,4 +1,5 @@
 #include <oneapi/tbb/parallel_for.h>
+#include <oneapi/tbb/parallel_invoke.h>
 
 #include <chrono>
 #include <cmath>
@@ -163,6 +164,8 @@ Solver::Solver(const Problem& problem, SolverOptions options) : impl_(std::make_
                     : std::max(1e-13, options.accuracy / (3 * std::sqrt(particles)));
   m.eps_fmm = std::clamp(0.1 * std::min(m.tolerance, options.accuracy), 1e-14, 1e-3);
   m.eps_near = std::clamp(1e-2 * std::min(m.tolerance, options.accuracy), 1e-15, 1e-4);
+  const auto start = clock::now();
+  double near_search = 0;
   m.scheduler->execute([&] {
     auto t0 = clock::now();
     m.mesh = discretize(problem, options);
@@ -175,16 +178,27 @@ Solver::Solver(const Problem& problem, SolverOptions options) : impl_(std::make_
     }
     m.charge.assign(n, 0.0), m.pot.assign(n, 0.0);
     m.dipole.assign(n, 0.0), m.grad.assign(n, 0.0);
-    m.near = find_near(m.mesh, m.mesh.z, m.eps_near, true);
     m.setup.discretize = seconds_since(t0);
-    t0 = clock::now();
-    m.fmm = std::make_unique<FmmEvaluator>(m.scheduler, fmm::PointsView{m.x, m.y},
-                                           fmm::PointsView{}, FmmOptions{.eps = m.eps_fmm});
-    m.fmm_outputs(false);
-    m.setup.fmm_setup = seconds_since(t0);
-    t0 = clock::now();
-    m.near_matrix = assemble_near_matrix(m.mesh, m.near);
-    m.setup.near_field = seconds_since(t0);
+    // The FMM plan and the near field depend on the nodes alone, not on each other: built
+    // side by side, the near field's parallel loops fill the cores where the tree and
+    // the task graph are serial.
+    tbb::parallel_invoke(
+        [&] {
+          const auto t1 = clock::now();
+          m.fmm = std::make_unique<FmmEvaluator>(m.scheduler, fmm::PointsView{m.x, m.y},
+                                                 fmm::PointsView{}, FmmOptions{.eps = m.eps_fmm});
+          m.fmm_outputs(false);
+          m.setup.fmm_setup = seconds_since(t1);
+        },
+        [&] {
+          auto t1 = clock::now();
+          m.near = find_near(m.mesh, m.mesh.z, m.eps_near, true);
+          near_search = seconds_since(t1);
+          t1 = clock::now();
+          m.near_matrix = assemble_near_matrix(m.mesh, m.near);
+          m.setup.near_field = seconds_since(t1);
+        });
+    m.setup.discretize += near_search;
     t0 = clock::now();
     if (options.cluster_gap > 0 && m.mesh.particle_nodes)
       m.preconditioner = std::make_shared<const ClusterPreconditioner>(
@@ -197,6 +211,7 @@ Solver::Solver(const Problem& problem, SolverOptions options) : impl_(std::make_
     m.options.reuse_preconditioner = nullptr;  // lent for the factorisations only
     m.setup.preconditioner = seconds_since(t0);
   });
+  m.setup.setup = seconds_since(start);
 }
 
 Solver::~Solver() = default;

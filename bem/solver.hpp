@@ -86,19 +86,20 @@ struct SolverOptions {
 
 using Vec2 = std::array<double, 2>;
 
-/// Seconds spent in the stages of one solve.
+/// Seconds spent in the stages of one solve. The FMM plan is built beside the near
+/// lists and the near field, so `setup`, the constructor's wall time, is less than the
+/// sum of the first four.
 struct SolveTimes {
   double discretize = 0;      ///< nodes, panels, neighbour search
   double fmm_setup = 0;       ///< tree, interaction lists, task graph
   double near_field = 0;      ///< assembly of the exact near-field corrections
   double preconditioner = 0;  ///< cluster blocks: assembly and factorisation
+  double setup = 0;           ///< wall time of all of the above
   double gmres = 0;           ///< the iteration, matvecs included
   double matvec = 0;          ///< of which: FMM evaluations and near-field products
   double block_solves = 0;    ///< and of which: the preconditioner's block solves
   double observables = 0;     ///< forces, dipoles, mu_eff
-  double total() const {
-    return discretize + fmm_setup + near_field + preconditioner + gmres + observables;
-  }
+  double total() const { return setup + gmres + observables; }
 };
 
 struct SolveResult {

@@ -121,6 +121,7 @@ struct Simulation::Impl {
       const auto& st = e.solve.times;
       work.solve.discretize += st.discretize, work.solve.fmm_setup += st.fmm_setup;
       work.solve.near_field += st.near_field, work.solve.preconditioner += st.preconditioner;
+      work.solve.setup += st.setup;
       work.solve.gmres += st.gmres, work.solve.matvec += st.matvec;
       work.solve.block_solves += st.block_solves;
       work.solve.observables += st.observables;

@@ -193,6 +193,7 @@ int main(int argc, char** argv) {
         {"fmm_setup", last.times.fmm_setup},
         {"near_field", last.times.near_field},
         {"preconditioner", last.times.preconditioner},
+        {"setup", last.times.setup},
         {"gmres", last.times.gmres},
         {"matvec", last.times.matvec},
         {"block_solves", last.times.block_solves},

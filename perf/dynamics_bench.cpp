@@ -143,6 +143,7 @@ int main(int argc, char** argv) {
         {"fmm_setup", w.solve.fmm_setup},
         {"near_field", w.solve.near_field},
         {"preconditioner", w.solve.preconditioner},
+        {"setup_wall", w.solve.setup},
         {"gmres_far_and_near", w.solve.matvec},
         {"gmres_block_solves", w.solve.block_solves},
         {"gmres_overhead", w.solve.gmres - w.solve.matvec - w.solve.block_solves},
