@@ -20,3 +20,16 @@ for n in 256 1024 4096; do for seed in 1 2 3; do
   "$B" --count $n --fraction 0.3 --seed $seed --accuracy 1e-4 --tolerance 1e-6 --repeat 1 \
     --no-cross-checks --solve-only >> "$out/bem_scaling.jsonl"
 done; done
+: > "$out/bem_equal_time.jsonl"
+# Both discretizations on the same random suspensions: the seed's panels at fixed counts
+# (their GMRES tolerance and reference from accuracy 1e-6), the Fourier nodes at their own
+# accuracies; force errors against a Fourier solve at a thousandth of the accuracy.
+for n in 170 1024; do
+  for p in 64 128 256 512; do
+    "$B" --count $n --accuracy 1e-6 --discretization panel --nodes $p --repeat 1 --reference \
+      --solve-only >> "$out/bem_equal_time.jsonl"
+  done
+  for acc in 1e-3 1e-4 1e-6; do
+    "$B" --count $n --accuracy $acc --repeat 3 --reference --solve-only >> "$out/bem_equal_time.jsonl"
+  done
+done
