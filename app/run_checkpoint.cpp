@@ -29,6 +29,8 @@ void each_counter(W& w, F&& f) {
   f("steps_stabilized", w.steps_stabilized);
   f("preconditioner_blocks.factored", w.clusters_factored);
   f("preconditioner_blocks.reused", w.clusters_reused);
+  f("fmm_plans.moved", w.fmm_plans_moved);
+  f("fmm_plans.lists_kept", w.fmm_lists_kept);
 }
 
 }  // namespace

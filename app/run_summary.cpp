@@ -32,6 +32,7 @@ nlohmann::json work_json(const dynamics::Simulation::Work& w) {
         {"inadmissible_stage", w.rejected_inadmissible},
         {"overshoot", w.rejected_overshoot}}},
       {"preconditioner_blocks", {{"factored", w.clusters_factored}, {"reused", w.clusters_reused}}},
+      {"fmm_plans", {{"moved", w.fmm_plans_moved}, {"lists_kept", w.fmm_lists_kept}}},
       {"stiffness_solves", w.stiffness_solves},
       {"steps_stabilized", w.steps_stabilized},
       {"seconds", seconds}};

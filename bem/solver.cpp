@@ -33,6 +33,33 @@ double seconds_since(clock::time_point t0) {
 }
 constexpr double inv_2pi = 0.5 / std::numbers::pi;
 
+// Whether `plan` (lent by a nearby configuration's solver) can move to `points`: as
+// many nodes, the same FMM parameters and scheduler, and every node within `shift` of
+// where the plan holds it. Nodes that jumped (a particle's resolution changed, so every
+// later node's index shifted) would leave a tree of wide cells behind them.
+bool can_move(const FmmEvaluator* plan, fmm::PointsView points, double eps,
+              const std::shared_ptr<engine::Scheduler>& scheduler, double shift) {
+  if (!plan || !(shift >= 0) || plan->scheduler() != scheduler || !plan->tree().self ||
+      plan->n_sources() != points.size())
+    return false;
+  const fmm::Parameters a = plan->parameters(), b = fmm::parameters_for(eps);
+  if (a.order != b.order || a.leaf_size != b.leaf_size || a.theta != b.theta) return false;
+  const fmm::Quadtree& t = plan->tree();
+  const double s2 = shift * shift;
+  for (std::size_t i = 0; i < t.n_src(); ++i) {
+    const auto j = static_cast<std::size_t>(t.src_index[i]);
+    const double dx = t.src_x[i] - points.x[j], dy = t.src_y[i] - points.y[j];
+    if (dx * dx + dy * dy > s2) return false;
+  }
+  return true;
+}
+
+double mean_radius(const Problem& p) {
+  double r = 0;
+  for (const auto& q : p.particles) r += q.radius;
+  return p.particles.empty() ? 1.0 : r / double(p.particles.size());
+}
+
 }  // namespace
 
 struct Solver::Impl {
@@ -42,7 +69,8 @@ struct Solver::Impl {
   BoundaryMesh mesh;
   std::vector<double> x, y;          // node coordinates, for the FMM
   std::vector<Vec2> nodes, normals;  // the same, for the public accessors
-  std::unique_ptr<FmmEvaluator> fmm;
+  std::shared_ptr<FmmEvaluator> fmm;
+  bool moved_fmm = false, kept_lists = false;
   NearLists near;
   NearMatrix near_matrix;
   std::shared_ptr<const ClusterPreconditioner> preconditioner;
@@ -185,8 +213,16 @@ Solver::Solver(const Problem& problem, SolverOptions options) : impl_(std::make_
     tbb::parallel_invoke(
         [&] {
           const auto t1 = clock::now();
-          m.fmm = std::make_unique<FmmEvaluator>(m.scheduler, fmm::PointsView{m.x, m.y},
-                                                 fmm::PointsView{}, FmmOptions{.eps = m.eps_fmm});
+          const fmm::PointsView points{m.x, m.y};
+          if (can_move(options.reuse_fmm.get(), points, m.eps_fmm, m.scheduler,
+                       options.fmm_reuse_shift * mean_radius(problem))) {
+            m.fmm = options.reuse_fmm;
+            m.moved_fmm = true;
+            m.kept_lists = m.fmm->move_points(points);
+          } else {
+            m.fmm = std::make_shared<FmmEvaluator>(m.scheduler, points, fmm::PointsView{},
+                                                   FmmOptions{.eps = m.eps_fmm});
+          }
           m.fmm_outputs(false);
           m.setup.fmm_setup = seconds_since(t1);
         },
@@ -209,6 +245,7 @@ Solver::Solver(const Problem& problem, SolverOptions options) : impl_(std::make_
                          .reuse_shift = options.cluster_reuse_shift},
           options.cluster_reuse_shift >= 0 ? options.reuse_preconditioner.get() : nullptr);
     m.options.reuse_preconditioner = nullptr;  // lent for the factorisations only
+    m.options.reuse_fmm = nullptr;             // now m.fmm, or not taken
     m.setup.preconditioner = seconds_since(t0);
   });
   m.setup.setup = seconds_since(start);
@@ -232,6 +269,8 @@ SolveResult Solver::solve(std::span<const double> warm_start) {
     r.largest_cluster = m.preconditioner->largest_cluster();
     r.reused_clusters = m.preconditioner->reused();
   }
+  r.moved_fmm_plan = m.moved_fmm;
+  r.kept_fmm_lists = m.kept_lists;
   r.times = m.setup;
   m.scheduler->execute([&] {
     auto t0 = clock::now();
@@ -497,6 +536,9 @@ const SolverOptions& Solver::options() const {
 }
 std::shared_ptr<const ClusterPreconditioner> Solver::preconditioner() const {
   return impl_->preconditioner;
+}
+std::shared_ptr<FmmEvaluator> Solver::fmm_plan() const {
+  return impl_->fmm;
 }
 
 SolveResult solve(const Problem& problem, SolverOptions options) {

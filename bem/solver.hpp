@@ -19,6 +19,10 @@
 #include <string>
 #include <vector>
 
+namespace mrf {
+class FmmEvaluator;
+}
+
 namespace mrf::bem {
 
 class ClusterPreconditioner;
@@ -63,6 +67,15 @@ struct SolverOptions {
   /// How far (radii) a cluster's members may have moved relative to each other for its
   /// block to be reused; negative: never reuse.
   double cluster_reuse_shift = 0.05;
+  /// The FMM plan of a nearby configuration (Solver::fmm_plan()), to move to this one's
+  /// nodes instead of building a tree (FmmEvaluator::move_points): taken when it has as
+  /// many nodes, the same FMM parameters and scheduler, and no node moved farther than
+  /// `fmm_reuse_shift` radii from its place in it. The solver then owns it with the
+  /// lender: the solver it came from must not solve again. Results differ from a new
+  /// plan's within the FMM's accuracy, and not at all with the thread count.
+  std::shared_ptr<FmmEvaluator> reuse_fmm = nullptr;
+  /// Negative: never move a plan, always build one.
+  double fmm_reuse_shift = 0.1;
   /// Move each particle's mean mode (eigenvalue 1 - lambda) to 1 by a rank-one
   /// completion that leaves zero-mean densities, the solution's, unchanged (solver.cpp);
   /// off only to measure what it saves.
@@ -121,6 +134,8 @@ struct SolveResult {
   std::size_t clusters = 0;         ///< preconditioner blocks (two particles or more)
   std::size_t largest_cluster = 0;  ///< particles in the largest block
   std::size_t reused_clusters = 0;  ///< blocks factored for reuse_preconditioner, not anew
+  /// The FMM plan was reuse_fmm moved here (its tree kept), and its lists still stood.
+  bool moved_fmm_plan = false, kept_fmm_lists = false;
   /// A priori estimate of the relative discretization error of the forces (fourier:
   /// from the decay rate of the densities set by each particle's gap).
   double error_estimate = 0;
@@ -173,6 +188,8 @@ class Solver {
   const SolverOptions& options() const;
   /// The cluster preconditioner (null when off), to lend to the next solve.
   std::shared_ptr<const ClusterPreconditioner> preconditioner() const;
+  /// The FMM plan, to lend to the next solve (SolverOptions::reuse_fmm).
+  std::shared_ptr<FmmEvaluator> fmm_plan() const;
 
   struct Impl;
 

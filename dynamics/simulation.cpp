@@ -25,6 +25,7 @@ struct Evaluation {
   std::vector<double> densities;  // on this configuration's nodes (checkpoints)
   bem::DensityField field;        // the same, to warm-start solves on other nodes
   std::shared_ptr<const bem::ClusterPreconditioner> preconditioner;  // to lend
+  std::shared_ptr<FmmEvaluator> fmm_plan;                            // to lend
   double U_rep = 0;
 };
 
@@ -110,12 +111,18 @@ struct Simulation::Impl {
     try {
       bem::SolverOptions o = solver;
       o.cross_checks = accepted_candidate && solver.cross_checks;
-      if (!accepted_candidate) o.reuse_preconditioner = current.preconditioner;
+      if (!accepted_candidate) {
+        o.reuse_preconditioner = current.preconditioner;
+        o.reuse_fmm = current.fmm_plan;
+      }
       bem::Solver s(p, o);
       e.solve = earlier ? s.solve(from.field, earlier->field, c) : s.solve(from.field);
       e.densities.assign(s.densities().begin(), s.densities().end());
       e.field = s.density_field();
       e.preconditioner = s.preconditioner();
+      if (accepted_candidate) e.fmm_plan = s.fmm_plan();
+      work.fmm_plans_moved += e.solve.moved_fmm_plan;
+      work.fmm_lists_kept += e.solve.kept_fmm_lists;
       work.clusters_reused += long(e.solve.reused_clusters);
       work.clusters_factored += long(e.solve.clusters - e.solve.reused_clusters);
       const auto& st = e.solve.times;

@@ -118,6 +118,9 @@ class Simulation {
     long stiffness_solves = 0, steps_stabilized = 0;
     /// Preconditioner blocks factored, and those reused from the step's start.
     long clusters_factored = 0, clusters_reused = 0;
+    /// Solves that moved the FMM plan of the step's start (its tree) to their nodes instead
+    /// of building one, and of those the ones whose interaction lists still stood.
+    long fmm_plans_moved = 0, fmm_lists_kept = 0;
   };
   const Work& work() const;
 

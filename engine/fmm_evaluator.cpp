@@ -39,6 +39,15 @@ struct FmmEvaluator::Plan {
   const fmm::ExpansionTables* tables = nullptr;
   std::unique_ptr<engine::TaskGraph> graph;
   FmmSetupTimes times;
+  int cells_per_task = default_cells_per_task;
+  // The tasks added with add_after / add_alongside, to add again when the graph is
+  // built anew for new lists (move_points).
+  struct Added {
+    std::string name;
+    bool after;
+    std::function<void()> fn;
+  };
+  std::vector<Added> added;
 
   engine::FmmGroups groups;
 
@@ -212,8 +221,7 @@ FmmEvaluator::FmmEvaluator(std::shared_ptr<engine::Scheduler> scheduler, fmm::Po
   if (options.leaf_size > 0) P.prm.leaf_size = options.leaf_size;
   if (options.theta > 0) P.prm.theta = options.theta;
   if (P.prm.order > 128) throw std::invalid_argument("fmm: order must be at most 128");
-  const int cpt = options.cells_per_task > 0 ? options.cells_per_task : default_cells_per_task;
-
+  P.cells_per_task = options.cells_per_task > 0 ? options.cells_per_task : default_cells_per_task;
   P.scheduler->execute([&] {
     auto t0 = Clock::now();
     P.tree = fmm::build_quadtree(sources, targets, P.prm.leaf_size);
@@ -234,11 +242,38 @@ FmmEvaluator::FmmEvaluator(std::shared_ptr<engine::Scheduler> scheduler, fmm::Po
     P.gx.assign(P.tree.n_tgt());
     P.gy.assign(P.tree.n_tgt());
   });
-  P.groups = engine::make_fmm_groups(P.tree, cpt);
+  build_graph();
+  P.times.graph = seconds_since(t0);
+}
+
+void FmmEvaluator::build_graph() {
+  Plan& P = *plan_;
+  P.groups = engine::make_fmm_groups(P.tree, P.cells_per_task);
   P.graph = std::make_unique<engine::TaskGraph>(P.scheduler);
   engine::add_fmm_passes(*P.graph, P.tree, P.lists, P.groups, P);
+  for (const auto& a : P.added) add_task(a.name, a.after, a.fn);
   P.graph->prepare();
-  P.times.graph = seconds_since(t0);
+}
+
+bool FmmEvaluator::move_points(fmm::PointsView sources, fmm::PointsView targets) {
+  Plan& P = *plan_;
+  P.times = {};
+  bool kept = false;
+  P.scheduler->execute([&] {
+    auto t0 = Clock::now();
+    fmm::move_points(P.tree, sources, targets);
+    P.times.tree = seconds_since(t0);
+    t0 = Clock::now();
+    kept = fmm::lists_still_accepted(P.tree, P.lists);
+    if (!kept) P.lists = fmm::build_interaction_lists(P.tree, P.prm.theta);
+    P.times.lists = seconds_since(t0);
+  });
+  if (!kept) {
+    const auto t0 = Clock::now();
+    build_graph();
+    P.times.graph = seconds_since(t0);
+  }
+  return kept;
 }
 
 FmmEvaluator::~FmmEvaluator() = default;
@@ -358,16 +393,23 @@ void FmmEvaluator::potential_only_at(std::span<const std::uint8_t> wanted) {
 }
 
 int FmmEvaluator::add_after(std::string name, std::function<void()> fn) {
+  plan_->added.push_back({name, true, fn});
+  return add_task(std::move(name), true, std::move(fn));
+}
+
+int FmmEvaluator::add_alongside(std::string name, std::function<void()> fn) {
+  plan_->added.push_back({name, false, fn});
+  return add_task(std::move(name), false, std::move(fn));
+}
+
+int FmmEvaluator::add_task(std::string name, bool after, std::function<void()> fn) {
   engine::TaskGraph& G = *plan_->graph;
+  if (!after) return G.add(std::move(name), "alongside", 0, {}, {}, std::move(fn));
   const engine::FmmBlocks B(G);
   std::vector<engine::Block> reads;
   for (std::size_t g = 0; g < plan_->groups.groups.size(); ++g)
     reads.push_back(B.output(static_cast<std::int32_t>(g)));
   return G.add(std::move(name), "after", 0, reads, {}, std::move(fn));
-}
-
-int FmmEvaluator::add_alongside(std::string name, std::function<void()> fn) {
-  return plan_->graph->add(std::move(name), "alongside", 0, {}, {}, std::move(fn));
 }
 
 std::size_t FmmEvaluator::n_sources() const {
@@ -378,6 +420,9 @@ std::size_t FmmEvaluator::n_targets() const {
 }
 const fmm::Parameters& FmmEvaluator::parameters() const {
   return plan_->prm;
+}
+const std::shared_ptr<engine::Scheduler>& FmmEvaluator::scheduler() const {
+  return plan_->scheduler;
 }
 const fmm::Quadtree& FmmEvaluator::tree() const {
   return plan_->tree;

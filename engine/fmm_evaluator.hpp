@@ -40,7 +40,7 @@ struct FmmOptions {
   int cells_per_task = 0;  ///< task granularity; 0: the measured default
 };
 
-/// Seconds spent building the plan, by stage.
+/// Seconds spent building the plan (or, after move_points, updating it), by stage.
 struct FmmSetupTimes {
   double tree = 0, lists = 0, graph = 0;
   double total() const { return tree + lists + graph; }
@@ -58,6 +58,17 @@ class FmmEvaluator {
   ~FmmEvaluator();
   FmmEvaluator(const FmmEvaluator&) = delete;
   FmmEvaluator& operator=(const FmmEvaluator&) = delete;
+
+  /// Moves the points (the same ones, in the same order, as at construction) and keeps
+  /// the plan's tree: its cells and their points stay, their radii follow the points
+  /// (fmm::move_points). Returns true when the interaction lists still pass the
+  /// acceptance rule, so that the lists and the task graph are kept as well; false when
+  /// they had to be built anew on the moved tree. Either way the plan is at the new points
+  /// and evaluations keep their accuracy. For points that moved little, a time stepper's
+  /// stages: a tree whose points have drifted far from their cells holds wider cells
+  /// than a new one and evaluates more slowly. Throws std::invalid_argument on other
+  /// counts or non-finite coordinates.
+  bool move_points(fmm::PointsView sources, fmm::PointsView targets = {});
 
   /// Potential and gradient (d_x u + i d_y u) at every target; either output may be
   /// empty if not wanted. Throws std::invalid_argument on sizes that do not match or
@@ -89,13 +100,15 @@ class FmmEvaluator {
   /// Adds work to every evaluation's task graph: a task
   /// that runs once all results are written (force integration, output), or one that
   /// runs alongside the passes and shares the cores with them (boundary-element
-  /// near-field assembly). Returns the task id in graph().
+  /// near-field assembly). Returns the task id in graph(); a graph built anew by
+  /// move_points has the same tasks, under new ids.
   int add_after(std::string name, std::function<void()> fn);
   int add_alongside(std::string name, std::function<void()> fn);
 
   std::size_t n_sources() const;
   std::size_t n_targets() const;
   const fmm::Parameters& parameters() const;
+  const std::shared_ptr<engine::Scheduler>& scheduler() const;
   const fmm::Quadtree& tree() const;
   const fmm::InteractionLists& lists() const;
   FmmSetupTimes setup_times() const;
@@ -105,6 +118,8 @@ class FmmEvaluator {
   struct Plan;
 
  private:
+  void build_graph();
+  int add_task(std::string name, bool after, std::function<void()> fn);
   std::unique_ptr<Plan> plan_;
   int last_order_ = 0;
 };

@@ -1,4 +1,5 @@
 #include <oneapi/tbb/parallel_for.h>
+#include <oneapi/tbb/parallel_reduce.h>
 #include <oneapi/tbb/scalable_allocator.h>
 
 #include <cmath>
@@ -74,6 +75,25 @@ InteractionLists build_interaction_lists(const Quadtree& tree, double theta) {
   flatten(m2l, lists.m2l);
   flatten(p2p, lists.p2p);
   return lists;
+}
+
+bool lists_still_accepted(const Quadtree& tree, const InteractionLists& lists) {
+  const auto n = static_cast<std::int32_t>(tree.cells.size());
+  if (lists.m2l.offset.size() != std::size_t(n) + 1) return false;
+  return tbb::parallel_reduce(
+      tbb::blocked_range<std::int32_t>(0, n, 256), true,
+      [&](const tbb::blocked_range<std::int32_t>& r, bool ok) {
+        for (std::int32_t t = r.begin(); ok && t < r.end(); ++t) {
+          const Cell& T = tree.cells[t];
+          for (const std::int32_t* s = lists.m2l.begin(t); ok && s != lists.m2l.end(t); ++s) {
+            const Cell& S = tree.cells[*s];
+            const double dx = S.cx - T.cx, dy = S.cy - T.cy;
+            ok = accepts(S.src_radius, T.tgt_radius, std::sqrt(dx * dx + dy * dy), lists.theta);
+          }
+        }
+        return ok;
+      },
+      [](bool a, bool b) { return a && b; });
 }
 
 }  // namespace mrf::fmm

@@ -42,4 +42,9 @@ inline bool accepts(double r_src, double r_tgt, double d, double theta) {
 /// term and more work). Deterministic and independent of the thread count.
 InteractionLists build_interaction_lists(const Quadtree& tree, double theta);
 
+/// Whether every M2L pair of `lists` still passes the acceptance rule with the tree's
+/// current radii (after move_points, tree.hpp). If so the lists remain a valid plan: the
+/// P2P pairs are exact at any distance and each pair of points is still covered once.
+bool lists_still_accepted(const Quadtree& tree, const InteractionLists& lists);
+
 }  // namespace mrf::fmm

@@ -135,6 +135,19 @@ struct Frame {
   double x0, y0, side;  // lower-left corner and side of the root square
 };
 
+// The points in tree order: (xs, ys)[i] = p[index[i]].
+void gather_points(PointsView p, const std::vector<std::int32_t>& index, std::vector<double>& xs,
+                   std::vector<double>& ys) {
+  xs.resize(p.size());
+  ys.resize(p.size());
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, p.size(), 4096), [&](const auto& r) {
+    for (std::size_t i = r.begin(); i < r.end(); ++i) {
+      xs[i] = p.x[static_cast<std::size_t>(index[i])];
+      ys[i] = p.y[static_cast<std::size_t>(index[i])];
+    }
+  });
+}
+
 // Sorts points by Morton key (ties in input order); returns the keys in sorted order
 // and fills the sorted coordinates and the permutation.
 std::vector<std::uint64_t> sort_points(PointsView p, const Frame& f, std::vector<double>& xs,
@@ -154,14 +167,7 @@ std::vector<std::uint64_t> sort_points(PointsView p, const Frame& f, std::vector
     }
   });
   radix_sort(keys, index);
-  xs.resize(n);
-  ys.resize(n);
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 4096), [&](const auto& r) {
-    for (std::size_t i = r.begin(); i < r.end(); ++i) {
-      xs[i] = p.x[index[i]];
-      ys[i] = p.y[index[i]];
-    }
-  });
+  gather_points(p, index, xs, ys);
   return keys;
 }
 
@@ -170,6 +176,58 @@ std::int32_t lower(const std::vector<std::uint64_t>& keys, std::int32_t begin, s
                    std::uint64_t k) {
   return static_cast<std::int32_t>(std::lower_bound(keys.begin() + begin, keys.begin() + end, k) -
                                    keys.begin());
+}
+
+// Radii, bottom-up: exact for leaves, for a parent the tighter of the bound through its
+// children and the half-diagonal of its square. The half-diagonal bounds only points
+// inside the square, which build_quadtree puts there but move_points may not: a cell
+// takes it only while all its points are inside (to 1e-12 of its side, rounding).
+void set_radii(Quadtree& t) {
+  const auto& tx = t.target_x();
+  const auto& ty = t.target_y();
+  std::vector<std::uint8_t> inside(t.cells.size(), 1);
+  for (int level = t.levels() - 1; level >= 0; --level) {
+    tbb::parallel_for(
+        tbb::blocked_range<std::int32_t>(t.level_begin[level], t.level_begin[level + 1], 64),
+        [&](const auto& r) {
+          for (std::int32_t c = r.begin(); c < r.end(); ++c) {
+            Cell& cell = t.cells[c];
+            double rs = 0, rt = 0;
+            if (cell.is_leaf()) {
+              const double h = cell.half * (1 + 1e-12);
+              bool in = true;
+              auto add = [&](double x, double y, double& r2) {
+                const double dx = x - cell.cx, dy = y - cell.cy;
+                r2 = std::max(r2, squared(dx, dy));
+                in = in && std::abs(dx) <= h && std::abs(dy) <= h;
+              };
+              for (std::int32_t i = cell.src_begin; i < cell.src_end; ++i)
+                add(t.src_x[i], t.src_y[i], rs);
+              for (std::int32_t i = cell.tgt_begin; i < cell.tgt_end; ++i) add(tx[i], ty[i], rt);
+              rs = std::sqrt(rs);
+              rt = std::sqrt(rt);
+              inside[c] = in;
+            } else {
+              bool in = true;
+              for (std::int32_t k = cell.child_begin; k < cell.child_end; ++k) {
+                const Cell& ch = t.cells[k];
+                const double d = std::sqrt(squared(ch.cx - cell.cx, ch.cy - cell.cy));
+                if (ch.n_src() > 0) rs = std::max(rs, d + ch.src_radius);
+                if (ch.n_tgt() > 0) rt = std::max(rt, d + ch.tgt_radius);
+                in = in && inside[k];
+              }
+              if (in) {
+                const double diag = cell.half * std::sqrt(2.0);
+                rs = std::min(rs, diag);
+                rt = std::min(rt, diag);
+              }
+              inside[c] = in;
+            }
+            cell.src_radius = rs;
+            cell.tgt_radius = rt;
+          }
+        });
+  }
 }
 
 }  // namespace
@@ -265,41 +323,21 @@ Quadtree build_quadtree(PointsView sources, PointsView targets, int leaf_size) {
     t.level_begin.push_back(static_cast<std::int32_t>(t.cells.size()));
   }
 
-  // Radii, bottom-up: exact for leaves, for a parent the tighter of the bound through
-  // its children and the half-diagonal of its square.
-  const auto& tx = t.target_x();
-  const auto& ty = t.target_y();
-  for (int level = t.levels() - 1; level >= 0; --level) {
-    tbb::parallel_for(
-        tbb::blocked_range<std::int32_t>(t.level_begin[level], t.level_begin[level + 1], 64),
-        [&](const auto& r) {
-          for (std::int32_t c = r.begin(); c < r.end(); ++c) {
-            Cell& cell = t.cells[c];
-            double rs = 0, rt = 0;
-            if (cell.is_leaf()) {
-              for (std::int32_t i = cell.src_begin; i < cell.src_end; ++i)
-                rs = std::max(rs, squared(t.src_x[i] - cell.cx, t.src_y[i] - cell.cy));
-              for (std::int32_t i = cell.tgt_begin; i < cell.tgt_end; ++i)
-                rt = std::max(rt, squared(tx[i] - cell.cx, ty[i] - cell.cy));
-              rs = std::sqrt(rs);
-              rt = std::sqrt(rt);
-            } else {
-              for (std::int32_t k = cell.child_begin; k < cell.child_end; ++k) {
-                const Cell& ch = t.cells[k];
-                const double d = std::sqrt(squared(ch.cx - cell.cx, ch.cy - cell.cy));
-                if (ch.n_src() > 0) rs = std::max(rs, d + ch.src_radius);
-                if (ch.n_tgt() > 0) rt = std::max(rt, d + ch.tgt_radius);
-              }
-              const double diag = cell.half * std::sqrt(2.0);
-              rs = std::min(rs, diag);
-              rt = std::min(rt, diag);
-            }
-            cell.src_radius = rs;
-            cell.tgt_radius = rt;
-          }
-        });
-  }
+  set_radii(t);
   return t;
+}
+
+void move_points(Quadtree& t, PointsView sources, PointsView targets) {
+  if (sources.size() != t.n_src() || (!t.self && targets.size() != t.n_tgt()) ||
+      (t.self && targets.size() != 0))
+    throw std::invalid_argument("fmm: move_points needs the points the tree was built on, " +
+                                std::to_string(t.n_src()) + " sources and " +
+                                std::to_string(t.self ? 0 : t.n_tgt()) + " separate targets");
+  check_finite(sources, "source");
+  check_finite(targets, "target");
+  gather_points(sources, t.src_index, t.src_x, t.src_y);
+  if (!t.self) gather_points(targets, t.tgt_index, t.tgt_x, t.tgt_y);
+  set_radii(t);
 }
 
 }  // namespace mrf::fmm

@@ -58,4 +58,13 @@ inline constexpr int max_tree_level = 31;
 /// number of threads.
 Quadtree build_quadtree(PointsView sources, PointsView targets, int leaf_size);
 
+/// Moves the tree's points to new coordinates (the same points, in the caller's order
+/// of build_quadtree) and recomputes the cells' radii; the cells, their centres and
+/// which points they hold stay. How a time stepper updates the tree of a configuration
+/// whose points moved little instead of building it anew. A point may leave its cell's
+/// square: the radii still bound it, so the expansions stay valid, but lists built for
+/// the old radii must be checked again (lists_still_accepted, interaction_lists.hpp).
+/// Throws std::invalid_argument on other counts or a non-finite coordinate.
+void move_points(Quadtree& tree, PointsView sources, PointsView targets);
+
 }  // namespace mrf::fmm

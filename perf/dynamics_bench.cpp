@@ -21,7 +21,7 @@ int main(int argc, char** argv) {
   bool trace = false;
   int cluster_size = 8;
   std::size_t cluster_unknowns = 256;
-  double reuse_shift = 0.05, cluster_gap = 0;
+  double reuse_shift = 0.05, cluster_gap = 0, fmm_reuse_shift = 0.1;
   std::string positions, save_state, restore_state, integrator = "adaptive";
   app.add_option("--count", count, "particles (seed: 170, 341, 511, 682, 1024)");
   app.add_option("--t-end", t_end, "simulated time, tau (0.09 s is 142 tau at Re = 1e-3)");
@@ -42,6 +42,9 @@ int main(int argc, char** argv) {
   app.add_option("--reuse-shift", reuse_shift,
                  "preconditioner: reuse a block of the step's start up to this shape change, R "
                  "(negative: never)");
+  app.add_option("--fmm-reuse-shift", fmm_reuse_shift,
+                 "stages move the FMM plan of the step's start while no node moved farther, R "
+                 "(negative: every solve builds its own)");
   app.add_option("--positions", positions,
                  "start from these centres (x,y in R per line), e.g. a clustered state, "
                  "instead of a random placement");
@@ -67,6 +70,7 @@ int main(int argc, char** argv) {
        .cluster_size = cluster_size,
        .cluster_unknowns = cluster_unknowns,
        .cluster_reuse_shift = reuse_shift,
+       .fmm_reuse_shift = fmm_reuse_shift,
        .threads = threads},
       {.integrator = integrator == "rkc2"       ? mrf::dynamics::Integrator::rkc2
                      : integrator == "adaptive" ? mrf::dynamics::Integrator::adaptive
@@ -120,6 +124,7 @@ int main(int argc, char** argv) {
       {"cluster_size", cluster_size},
       {"cluster_unknowns", cluster_unknowns},
       {"reuse_shift", reuse_shift},
+      {"fmm_reuse_shift", fmm_reuse_shift},
       {"positions", positions},
       {"t_reached", o.t},
       {"wall_seconds", wall},
@@ -130,6 +135,7 @@ int main(int argc, char** argv) {
         {"inadmissible_stage", w.rejected_inadmissible},
         {"overshoot", w.rejected_overshoot}}},
       {"preconditioner_blocks", {{"factored", w.clusters_factored}, {"reused", w.clusters_reused}}},
+      {"fmm_plans", {{"moved", w.fmm_plans_moved}, {"lists_kept", w.fmm_lists_kept}}},
       {"solves", w.solves},
       {"stiffness_solves", w.stiffness_solves},
       {"steps_stabilized", w.steps_stabilized},

@@ -27,6 +27,16 @@ double pair_gap(const bem::Problem& p) {
 
 const bem::SolverOptions fast{.accuracy = 1e-4, .threads = 2};
 
+// 12 particles on a slightly sheared 4 x 3 lattice in a box, gaps of 0.9-1.6 R.
+bem::Problem sheared_lattice() {
+  bem::Problem p{.domain = bem::Domain::box, .Lx = 16, .Ly = 10, .H0 = 1};
+  for (int i = 0; i < 4; ++i)
+    for (int j = 0; j < 3; ++j)
+      p.particles.push_back(
+          {.x = 2.5 + 3.6 * i + 0.3 * j, .y = 2 + 2.9 * j + 0.2 * i, .radius = 1, .mu_r = 2000});
+  return p;
+}
+
 }  // namespace
 
 TEST_CASE("two particles along the field close in and stop at gap_min; across they part") {
@@ -216,11 +226,7 @@ TEST_CASE("the Lyapunov function L = W - U_rep never decreases beyond the step e
 }
 
 TEST_CASE("1 and 2 threads take the same steps to the same positions, bitwise") {
-  bem::Problem p{.domain = bem::Domain::box, .Lx = 16, .Ly = 10, .H0 = 1};
-  for (int i = 0; i < 4; ++i)
-    for (int j = 0; j < 3; ++j)
-      p.particles.push_back(
-          {.x = 2.5 + 3.6 * i + 0.3 * j, .y = 2 + 2.9 * j + 0.2 * i, .radius = 1, .mu_r = 2000});
+  const bem::Problem p = sheared_lattice();
   const DynamicsOptions o{.t_end = 1, .gap_min = 0.04, .tolerance = 1e-2, .max_steps = 12};
   bem::SolverOptions one = fast, two = fast;
   one.threads = 1, two.threads = 2;
@@ -236,4 +242,31 @@ TEST_CASE("1 and 2 threads take the same steps to the same positions, bitwise") 
     differ += (a.problem().particles[k].x != b.problem().particles[k].x) +
               (a.problem().particles[k].y != b.problem().particles[k].y);
   CHECK(differ == 0);
+}
+
+TEST_CASE("stages move the FMM plan of the step's start: the run of new plans, to its accuracy") {
+  const bem::Problem p = sheared_lattice();
+  const DynamicsOptions o{.t_end = 1, .gap_min = 0.04, .tolerance = 1e-2};
+  bem::SolverOptions moved = fast, built = fast;
+  built.fmm_reuse_shift = -1;
+  Simulation a(p, moved, o), b(p, built, o);
+  a.run();
+  b.run();
+  CHECK(a.work().fmm_plans_moved > 0);
+  CHECK(b.work().fmm_plans_moved == 0);
+  // The stages' solves only: the step's end builds its own plan, which a resumed run does too.
+  CHECK(a.work().fmm_plans_moved <= a.work().solves - a.observables().step);
+  CHECK(a.observables().step == b.observables().step);
+  CHECK(a.observables().t == doctest::Approx(b.observables().t).epsilon(1e-12));
+  double worst = 0, travelled = 0;
+  for (std::size_t k = 0; k < p.particles.size(); ++k) {
+    const auto &pa = a.problem().particles[k], &pb = b.problem().particles[k];
+    worst = std::max(worst, std::hypot(pa.x - pb.x, pa.y - pb.y));
+    travelled = std::max(travelled, std::hypot(pa.x - p.particles[k].x, pa.y - p.particles[k].y));
+  }
+  MESSAGE("moved plans ", a.work().fmm_plans_moved, " of ", a.work().solves, " solves; lists kept ",
+          a.work().fmm_lists_kept, "; positions differ by ", worst, " R of ", travelled,
+          " R travelled");
+  CHECK(travelled > 0.1);
+  CHECK(worst < fast.accuracy * travelled);
 }

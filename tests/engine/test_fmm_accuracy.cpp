@@ -175,6 +175,59 @@ TEST_CASE("fmm: a looser evaluation on a tight plan (inexact Krylov's products)"
   }
 }
 
+TEST_CASE("fmm: a plan moved with its points (a time stepper's stages)") {
+  // Circles of 64 points, each moved rigidly by up to `shift` radii, as particles move
+  // between the stages of a step: the plan follows them (move_points) and still meets
+  // eps against the direct sum at the new points, whether its lists stood or not.
+  const auto p = testing::make_points("circles", 6400, 21);
+  const Strengths s = random_strengths(p.size(), 2, 22);
+  std::vector<double> u(p.size()), ur(p.size()), u0(p.size());
+  std::vector<complex> g(p.size()), gr(p.size()), g0(p.size());
+  FmmEvaluator f({p.x, p.y}, {.eps = 1e-6, .threads = 2});
+  f.evaluate({s.q, s.d}, u0, g0);
+  // Not moved: the plan stays, with bitwise the same results.
+  CHECK(f.move_points({p.x, p.y}));
+  f.evaluate({s.q, s.d}, u, g);
+  CHECK(u == u0);
+  CHECK(g == g0);
+  std::mt19937_64 rng(23);
+  std::uniform_real_distribution<double> U(-1, 1);
+  int kept = 0;
+  for (double shift : {1e-3, 1e-2, 0.1, 1.0}) {
+    auto q = p;
+    for (std::size_t c = 0; c * 64 < q.size(); ++c) {
+      const double dx = shift * U(rng), dy = shift * U(rng);
+      for (std::size_t i = c * 64; i < std::min(q.size(), (c + 1) * 64); ++i)
+        q.x[i] += dx, q.y[i] += dy;
+    }
+    const bool stood = f.move_points({q.x, q.y});
+    kept += stood;
+    f.evaluate({s.q, s.d}, u, g);
+    fmm::direct_sum({q.x, q.y}, {s.q, s.d}, {q.x, q.y}, ur, gr);
+    const Errors e = compare(u, g, ur, gr);
+    CAPTURE(shift);
+    CAPTURE(stood);
+    CHECK(e.potential < 1e-6);
+    CHECK(e.gradient < 1e-6);
+  }
+  // Moves of a whole radius break some acceptance: at least one rebuild of the lists.
+  CHECK(kept < 4);
+  // Separate targets move too.
+  const auto t = testing::make_points("uniform", 1500, 24);
+  FmmEvaluator h({p.x, p.y}, {t.x, t.y}, {.eps = 1e-6, .threads = 2});
+  auto tq = t;
+  for (auto& y : tq.y) y += 0.05;
+  h.move_points({p.x, p.y}, {tq.x, tq.y});
+  std::vector<double> ut(t.size()), utr(t.size());
+  std::vector<complex> gt(t.size()), gtr(t.size());
+  h.evaluate({s.q, s.d}, ut, gt);
+  fmm::direct_sum({p.x, p.y}, {s.q, s.d}, {tq.x, tq.y}, utr, gtr);
+  const Errors e = compare(ut, gt, utr, gtr);
+  CHECK(e.potential < 1e-6);
+  CHECK(e.gradient < 1e-6);
+  CHECK_THROWS_AS(h.move_points({p.x, p.y}), std::invalid_argument);
+}
+
 TEST_CASE("fmm: 1 and 2 threads agree bitwise") {
   const auto p = testing::make_points("circles", 20000, 7);
   const Strengths s = random_strengths(p.size(), 2, 9);

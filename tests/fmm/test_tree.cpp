@@ -119,3 +119,39 @@ TEST_CASE("interaction lists: accepted pairs satisfy the acceptance rule") {
   }
   CHECK_THROWS_AS(build_interaction_lists(t, 1.0), std::invalid_argument);
 }
+
+TEST_CASE("quadtree: moved points keep their cells, and radii that bound them") {
+  const auto p = mrf::testing::make_points("circles", 4000, 8);
+  Quadtree t = build_quadtree({p.x, p.y}, {}, 30);
+  const Quadtree built = t;
+  const InteractionLists L = build_interaction_lists(t, 0.5);
+  // To the same points: the same radii, bit for bit, and the lists stand.
+  move_points(t, {p.x, p.y}, {});
+  for (std::size_t c = 0; c < t.cells.size(); ++c) {
+    REQUIRE(t.cells[c].src_radius == built.cells[c].src_radius);
+    REQUIRE(t.cells[c].tgt_radius == built.cells[c].tgt_radius);
+  }
+  CHECK(lists_still_accepted(t, L));
+  // Far: every point to the place of another. The cells stay (same ranges), their
+  // radii grow to bound points outside their squares, and the old lists fail the rule.
+  auto q = p;
+  std::reverse(q.x.begin(), q.x.end());
+  std::reverse(q.y.begin(), q.y.end());
+  move_points(t, {q.x, q.y}, {});
+  bool outside = false;
+  for (std::size_t c = 0; c < t.cells.size(); ++c) {
+    const Cell& cell = t.cells[c];
+    REQUIRE(cell.src_begin == built.cells[c].src_begin);
+    REQUIRE(cell.src_end == built.cells[c].src_end);
+    for (std::int32_t i = cell.src_begin; i < cell.src_end; ++i) {
+      REQUIRE(t.src_x[i] == q.x[t.src_index[i]]);
+      const double dx = t.src_x[i] - cell.cx, dy = t.src_y[i] - cell.cy;
+      REQUIRE(std::hypot(dx, dy) <= cell.src_radius * (1 + 1e-12));
+      outside = outside || std::abs(dx) > cell.half || std::abs(dy) > cell.half;
+    }
+  }
+  CHECK(outside);
+  CHECK_FALSE(lists_still_accepted(t, L));
+  CHECK_THROWS_AS(move_points(t, {std::span(q.x).first(10), std::span(q.y).first(10)}, {}),
+                  std::invalid_argument);
+}
