@@ -9,6 +9,7 @@
 #include <spdlog/sinks/basic_file_sink.h>
 
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -42,14 +43,17 @@ using Clock = std::chrono::steady_clock;
 struct StudyArgs {
   std::string file, out;
   std::vector<std::string> overrides;  // --set, after the study's own
+  std::vector<std::string> only;       // --only: the runs (or cases) to start or continue
   int threads = 0;
   bool quick = false, force = false, figures = true;
 };
 
 // One (case, seed) of the study and what this invocation does with its directory.
 struct StudyRun {
-  enum class Action { start, resume, skip };
+  // skip: finished already; hold: not finished, and left as it is (--only).
+  enum class Action { start, resume, skip, hold };
   std::string name;  // <case stem>-s<seed>: the directory's name
+  std::string stem;  // the case's
   fs::path dir;
   io::Case c;
   Action action = Action::start;
@@ -200,9 +204,13 @@ void execute(StudyRun& r, const std::shared_ptr<engine::Scheduler>& scheduler, i
 
 // "3/15 runs done; seed-05-s1 0.031/0.09 s, ..." for the runs still going.
 std::string combined_line(const std::vector<std::unique_ptr<StudyRun>>& runs, double wall) {
-  std::size_t done = 0;
+  std::size_t done = 0, held = 0;
   std::string going;
   for (const auto& r : runs) {
+    if (r->action == StudyRun::Action::hold) {
+      ++held;
+      continue;
+    }
     if (r->finished || r->action == StudyRun::Action::skip) {
       ++done;
       continue;
@@ -213,7 +221,7 @@ std::string combined_line(const std::vector<std::unique_ptr<StudyRun>>& runs, do
                   io::unit_names(r->c).time.data());
     going += buffer;
   }
-  return std::to_string(done) + "/" + std::to_string(runs.size()) + " runs done after " +
+  return std::to_string(done) + "/" + std::to_string(runs.size() - held) + " runs done after " +
          human_duration(wall) + (going.empty() ? "" : "; t = " + going);
 }
 
@@ -226,7 +234,7 @@ void run_all(std::vector<std::unique_ptr<StudyRun>>& runs, int threads, io::Comm
   std::vector<std::jthread> workers;
   const Clock::time_point start = Clock::now();
   for (auto& r : runs) {
-    if (r->action == StudyRun::Action::skip) continue;
+    if (r->action == StudyRun::Action::skip || r->action == StudyRun::Action::hold) continue;
     log.log().info(
         "{}: {} {}", r->name,
         r->action == StudyRun::Action::resume ? "continuing from its checkpoint in" : "starting in",
@@ -246,7 +254,7 @@ void run_all(std::vector<std::unique_ptr<StudyRun>>& runs, int threads, io::Comm
     bool all = true;
     for (std::size_t i = 0; i < runs.size(); ++i) {
       StudyRun& r = *runs[i];
-      if (r.action == StudyRun::Action::skip) continue;
+      if (r.action == StudyRun::Action::skip || r.action == StudyRun::Action::hold) continue;
       if (!r.finished) {
         all = false;
         continue;
@@ -294,6 +302,29 @@ void check_study_directory(const fs::path& out, const std::vector<std::unique_pt
                         "it); --force writes into it, or give another --out");
 }
 
+// --only: the runs named (<case>-s<seed>) or of the cases named (<case>) are started or
+// continued; every other run not yet finished is held, left as it is and out of the tables.
+// Throws io::ConfigError on a name that is neither.
+void select_runs(std::vector<std::unique_ptr<StudyRun>>& runs,
+                 const std::vector<std::string>& only) {
+  for (const std::string& name : only) {
+    const bool known = std::any_of(runs.begin(), runs.end(), [&](const auto& r) {
+      return r->name == name || r->stem == name;
+    });
+    if (!known) {
+      std::string names;
+      for (const auto& r : runs) names += (names.empty() ? "" : ", ") + r->name;
+      throw io::ConfigError("mrfluid study: --only " + name +
+                            ": not a run or case of this study (its runs: " + names + ")");
+    }
+  }
+  for (auto& r : runs) {
+    const bool chosen = std::find(only.begin(), only.end(), r->name) != only.end() ||
+                        std::find(only.begin(), only.end(), r->stem) != only.end();
+    if (!chosen && r->action != StudyRun::Action::skip) r->action = StudyRun::Action::hold;
+  }
+}
+
 int run_study(const StudyArgs& args) {
   for (const std::string& s : args.overrides)
     if (s.starts_with("particles.seed"))
@@ -309,6 +340,7 @@ int run_study(const StudyArgs& args) {
     for (long seed : plan.seeds) {
       auto r = std::make_unique<StudyRun>();
       r->name = sc.stem + "-s" + std::to_string(seed);
+      r->stem = sc.stem;
       r->dir = out / r->name;
       r->c = run_case(plan, sc, seed, args.overrides);
       if (seed == plan.seeds.front())
@@ -320,14 +352,19 @@ int run_study(const StudyArgs& args) {
   }
   check_study_directory(out, runs, args.force);
   for (auto& r : runs) plan_directory(*r, args.force);
+  if (!args.only.empty()) select_runs(runs, args.only);
 
   fs::create_directories(out);
   io::CommandLog log(out / "study.log");
-  std::size_t skipped = 0;
-  for (const auto& r : runs) skipped += r->action == StudyRun::Action::skip;
-  log.log().info("mrfluid {} study {}{}: {} cases x {} seeds, {} to run, {} finished already",
+  std::size_t skipped = 0, held = 0;
+  for (const auto& r : runs) {
+    skipped += r->action == StudyRun::Action::skip;
+    held += r->action == StudyRun::Action::hold;
+  }
+  log.log().info("mrfluid {} study {}{}: {} cases x {} seeds, {} to run, {} finished already{}",
                  MRFLUID_VERSION, plan.source, plan.quick ? " --quick" : "", plan.cases.size(),
-                 plan.seeds.size(), runs.size() - skipped, skipped);
+                 plan.seeds.size(), runs.size() - skipped - held, skipped,
+                 held ? ", " + std::to_string(held) + " held back (--only)" : std::string());
   const Clock::time_point start = Clock::now();
   run_all(runs, args.threads, log);
   std::string failures;
@@ -343,8 +380,18 @@ int run_study(const StudyArgs& args) {
     throw std::runtime_error(message);
   }
 
+  // The tables cover every finished run: held ones are left out, and so is a case with
+  // none finished (--only names at least one run, so some run is not held).
   std::vector<fs::path> dirs;
-  for (const auto& r : runs) dirs.push_back(r->dir);
+  for (const auto& r : runs)
+    if (r->action != StudyRun::Action::hold) dirs.push_back(r->dir);
+  for (StudyGroup& g : groups)
+    std::erase_if(g.runs, [&](const std::string& name) {
+      return std::any_of(runs.begin(), runs.end(), [&](const auto& r) {
+        return r->name == name && r->action == StudyRun::Action::hold;
+      });
+    });
+  std::erase_if(groups, [](const StudyGroup& g) { return g.runs.empty(); });
   nlohmann::json analysis = analyze_runs(dirs, 0);
   for (nlohmann::json& run : analysis["runs"]) {
     const auto summary =
@@ -357,10 +404,12 @@ int run_study(const StudyArgs& args) {
                                 {"quick", plan.quick},
                                 {"seeds", plan.seeds},
                                 {"overrides", plan.overrides},
+                                {"only", args.only},
+                                {"runs_held", held},
                                 {"command_line_overrides", args.overrides},
                                 {"scale", plan.scale},
                                 {"threads", engine::Scheduler(args.threads).threads()},
-                                {"runs_started", runs.size() - skipped},
+                                {"runs_started", runs.size() - skipped - held},
                                 {"wall_seconds", seconds_since(start)}};
   const nlohmann::json results = study_results(analysis, groups, about);
   write_file_atomically(out / "study.json", results.dump(2) + "\n");
@@ -395,6 +444,13 @@ Command add_study_command(CLI::App& app) {
       ->add_option("--threads", args->threads,
                    "worker threads of the shared scheduler (0: all cores)")
       ->check(CLI::NonNegativeNumber);
+  study
+      ->add_option("--only", args->only,
+                   "start or continue only these runs (<case>-s<seed>) or cases (<case>); "
+                   "the others not yet finished are left as they are and out of the tables "
+                   "(repeatable, or comma-separated)")
+      ->delimiter(',')
+      ->allow_extra_args(false);
   study->add_flag("--quick", args->quick,
                   "the study file's [quick] variant: fewer particles, a short time");
   study->add_flag("--force", args->force,

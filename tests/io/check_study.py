@@ -147,6 +147,27 @@ def check_run(exe, study_file):
         assert results(a) == before
         assert second < first / 2 + 1, (first, second)
 
+        # --only: the runs named, and a case's runs, start; the others are held back, left
+        # as they are and out of the tables, and the chosen ones end as in the whole study.
+        # A later --only skips the finished runs and tables them with its own.
+        c = os.path.join(tmp, "c")
+        p, _ = study(exe, study_file, "--quick", "--out", c, "--threads", "2", "--no-figures",
+                     "--only", "seed-10-s1,seed-20")
+        assert "3 to run, 0 finished already, 3 held back (--only)" in p.stderr, p.stderr
+        chosen = ["seed-10-s1", "seed-20-s1", "seed-20-s2"]
+        assert sorted(os.listdir(c)) == chosen + ["study.json", "study.log", "study.md"]
+        j = load(os.path.join(c, "study.json"))
+        assert [r["name"] for r in j["runs"]] == chosen and j["runs_held"] == 3
+        assert [x["name"] for x in j["cases"]] == ["seed-10", "seed-20"]
+        p, _ = study(exe, study_file, "--quick", "--out", c, "--threads", "2", "--no-figures",
+                     "--only", "seed-30-s2")
+        assert "1 to run, 3 finished already, 2 held back (--only)" in p.stderr, p.stderr
+        chosen.append("seed-30-s2")
+        assert [r["name"] for r in load(os.path.join(c, "study.json"))["runs"]] == chosen
+        for name in chosen:
+            assert np.array_equal(final_positions(os.path.join(a, name))[1],
+                                  final_positions(os.path.join(c, name))[1]), name
+
         # --threads 1, killed and continued: the positions of the uninterrupted --threads 2
         # study exactly (the FMM and the dynamics do not depend on the thread count).
         b = os.path.join(tmp, "b")
@@ -210,6 +231,8 @@ def check_errors(exe, study_file):
         p, _ = study(exe, study_file, "--quick", "--out", out, "--set", "dynamics.t_end=-1",
                      expect=2)
         assert "dynamics.t_end" in p.stderr and "seed-study.toml" in p.stderr, p.stderr
+        p, _ = study(exe, study_file, "--quick", "--out", out, "--only", "seed-99", expect=2)
+        assert "--only seed-99" in p.stderr and "seed-10-s1" in p.stderr, p.stderr
         study(exe, os.path.join(tmp, "absent.toml"), "--out", out, expect=2)
         assert not os.path.exists(out)
         # An --out that holds something else is not written into without --force.
