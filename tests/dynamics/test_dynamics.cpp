@@ -270,3 +270,38 @@ TEST_CASE("stages move the FMM plan of the step's start: the run of new plans, t
   CHECK(travelled > 0.1);
   CHECK(worst < fast.accuracy * travelled);
 }
+
+// Far apart, two disks along the field are point dipoles (SPEC §3.2: p = 2 pi lambda R^2 H0
+// alone), each in the other's field. Their co-energy (SPEC §3.3) gives each, in reduced
+// units (SPEC §4.2) with R = 1,
+//   F(r) = -4 pi lambda^2 / (r^3 (1 - lambda / r^2)^2)      (mutual induction: the factor)
+// and both move, so dr/dt = 2 F(r): integrated,
+//   8 pi lambda^2 t = G(r0) - G(r),   G(r) = r^4 / 4 - lambda r^2 + lambda^2 log r.
+// The induced quadrupoles enter at relative order r^-4, so doubling the distances
+// divides the mismatch by about 16. Without the factor (r^4 falling at 32 pi lambda^2 per
+// tau) the mismatch is of order r^-2.
+TEST_CASE("far apart along the field, two disks close in as mutually induced dipoles") {
+  const double mu_r = 100, lambda = (mu_r - 1) / (mu_r + 1);
+  const double k = 8 * std::numbers::pi * lambda * lambda;
+  auto G = [&](double r) {
+    return std::pow(r, 4) / 4 - lambda * r * r + lambda * lambda * std::log(r);
+  };
+  std::vector<double> mismatch, leading;
+  for (double r0 : {12.0, 24.0}) {
+    // Long enough to halve the distance by the leading law.
+    const double T = (std::pow(r0, 4) - std::pow(r0 / 2, 4)) / (4 * k);
+    Simulation s(free_pair(r0 - 2, true, mu_r), {.accuracy = 1e-8, .threads = 2},
+                 {.t_end = T, .gap_min = 0.04, .tolerance = 1e-6, .dt_max = T});
+    s.run();
+    const double r = pair_gap(s.problem()) + 2;
+    mismatch.push_back((G(r0) - G(r)) / k / T - 1);
+    leading.push_back((std::pow(r0, 4) - std::pow(r, 4)) / (4 * k) / T - 1);
+    MESSAGE("r0 = ", r0, ": ", s.observables().step, " steps, r(T) = ", r, ", mismatch ",
+            mismatch.back(), ", leading law alone ", leading.back());
+  }
+  CHECK(std::abs(mismatch[0]) < 2e-3);
+  CHECK(std::abs(mismatch[1]) < 2e-4);
+  CHECK(std::abs(mismatch[0] / mismatch[1]) > 8);  // O(r^-4)
+  const double order2 = std::log2(std::abs(leading[0] / leading[1]));
+  CHECK(order2 == doctest::Approx(2).epsilon(0.15));  // O(r^-2) without mutual induction
+}
