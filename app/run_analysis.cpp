@@ -163,6 +163,7 @@ json power_law(const json& runs, const std::string& observable) {
     j["t1"] = t1;
     j["t1_std_error"] = sigma;
     j["weighted"] = weighted;
+    j["without_offset"] = power_law_without_offset(phi, t1, sigma, time_unit);
     return j;
   });
 }
@@ -310,10 +311,36 @@ std::string analysis_table(const json& analysis) {
       << fit_line("mu_eff(t)", run["fits"]["mu_eff"], "t1")
       << fit_line("E(t)", run["fits"]["kinetic_energy"], "t1");
   }
-  s << "t1 across area fractions (seed eq. 4.2):\n"
-    << fit_line("t1 from mu_eff", analysis["power_law"]["mu_eff"], "n")
-    << fit_line("t1 from E", analysis["power_law"]["kinetic_energy"], "n");
+  s << "t1 across area fractions (seed eq. 4.2; then without C, a line in log-log):\n";
+  for (const auto& [label, key] :
+       {std::pair{"t1 from mu_eff", "mu_eff"}, {"t1 from E", "kinetic_energy"}}) {
+    const json& law = analysis["power_law"][key];
+    s << fit_line(label, law, "n");
+    if (!law.contains("without_offset")) continue;
+    const json& line = law["without_offset"];
+    s << "    " << line["model"].get<std::string>() << ": ";
+    if (line.contains("error"))
+      s << "no fit (" << line["error"].get<std::string>() << ")\n";
+    else
+      s << "A = " << with_error(line["A"]) << ", n = " << with_error(line["n"]) << "  ["
+        << line["points"].get<std::size_t>() << " points]\n";
+  }
   return s.str();
+}
+
+json power_law_without_offset(const std::vector<double>& phi, const std::vector<double>& t1,
+                              const std::vector<double>& sigma, const std::string& time_unit) {
+  constexpr const char* model = "A phi^-n";
+  return try_fit(model, [&] {
+    const bool weighted =
+        !sigma.empty() && std::all_of(sigma.begin(), sigma.end(), [](double s) { return s > 0; });
+    const auto f =
+        dynamics::fit_power_law_without_offset(phi, t1, weighted ? sigma : std::vector<double>{});
+    return json{
+        {"model", model},           {"A", parameter(f.A, time_unit)}, {"n", parameter(f.n, "1")},
+        {"points", f.stats.points}, {"rss", number(f.stats.rss)},     {"status", f.stats.status},
+        {"weighted", weighted}};
+  });
 }
 
 }  // namespace mrf::app

@@ -48,6 +48,14 @@ nlohmann::json relaxation_fits(const ObservableSeries& s, double t_min,
 /// JSON and, as warnings, on stderr.
 nlohmann::json analyze_runs(const std::vector<std::filesystem::path>& dirs, double t_min);
 
+/// t1 ≈ A phi^(−n) without an offset (a line in log–log) as JSON: {"model", "A", "n",
+/// "points", "rss", "status", "weighted"}, or {"model", "error"} where it cannot be fitted.
+/// Weighted by `sigma` when every run or case has one (> 0), as the law with C is.
+nlohmann::json power_law_without_offset(const std::vector<double>& phi,
+                                        const std::vector<double>& t1,
+                                        const std::vector<double>& sigma,
+                                        const std::string& time_unit);
+
 /// The human-readable table of analyze_runs' result.
 std::string analysis_table(const nlohmann::json& analysis);
 

@@ -9,6 +9,8 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "run_analysis.hpp"
+
 namespace mrf::app {
 
 namespace {
@@ -116,6 +118,17 @@ json power_law(const json& cases, const char* observable, const std::string& tim
     j["t1_std_error"] = sigma;
   } catch (const std::invalid_argument& e) {
     j["error"] = e.what();
+  }
+  j["without_offset"] = power_law_without_offset(phi, t1, sigma, time_unit);
+  // The seed's line through its own t1 (SPEC §6 lists them for mu_eff only).
+  if (std::string(observable) == "mu_eff") {
+    std::vector<double> seed_phi, seed_t1;
+    for (const SeedRow& r : kSeedRows) seed_phi.push_back(r.phi), seed_t1.push_back(r.t1);
+    const json seed_line = power_law_without_offset(seed_phi, seed_t1, {}, "s");
+    j["without_offset"]["seed"] = {{"A", seed_line["A"]["value"]},
+                                   {"n", seed_line["n"]["value"]},
+                                   {"n_std_error", seed_line["n"]["std_error"]},
+                                   {"time_unit", "s"}};
   }
   return j;
 }
@@ -254,6 +267,25 @@ std::string study_markdown(const json& r) {
          << (law["weighted"].get<bool>() ? "yes" : "no");
     md << " | " << format(seed["A"]) << " | " << format(seed["n"]) << " | " << format(seed["C"])
        << " |\n";
+  }
+  md << "\n## t1 = A φ^(−n) without the offset: a line in log–log\n\n"
+     << "With C free, n and C trade off over a few fractions; the line's slope is the steadier "
+        "measure. The seed's line is fitted here to its five t1 of μ_eff (SPEC §6).\n\n"
+     << "| t1 from | A (" << t << ") | n | cases | weighted | seed A (s) | seed n |\n"
+     << "|---|---|---|---|---|---|---|\n";
+  for (const auto& [label, key] : {std::pair{"μ_eff", "mu_eff"}, {"E", "kinetic_energy"}}) {
+    const json& line = r["power_law"][key]["without_offset"];
+    md << "| " << label << " | ";
+    if (line.contains("error"))
+      md << "no fit: " << line["error"].get<std::string>() << " | | | ";
+    else
+      md << value_pm(line["A"]) << " | " << value_pm(line["n"]) << " | "
+         << line["points"].get<long>() << " | " << (line["weighted"].get<bool>() ? "yes" : "no");
+    if (line.contains("seed"))
+      md << " | " << format(line["seed"]["A"]) << " | " << format(line["seed"]["n"]) << " ± "
+         << format(line["seed"]["n_std_error"]) << " |\n";
+    else
+      md << " | – | – |\n";
   }
   md << "\n## Runs\n\n| run | φ | N | rows | t1 of μ_eff (" << t << ") | t1 of E (" << t
      << ") |\n|---|---|---|---|---|---|\n";

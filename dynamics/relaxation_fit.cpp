@@ -319,4 +319,66 @@ PowerLawFit fit_power_law(std::span<const double> phi, std::span<const double> t
   return {s.p[0], s.p[1], s.p[2], s.stats};
 }
 
+PowerLawFit fit_power_law_without_offset(std::span<const double> phi, std::span<const double> t1,
+                                         std::span<const double> t1_std_error) {
+  const char* what = "fit of A phi^-n";
+  if (phi.size() != t1.size())
+    throw std::invalid_argument(std::string(what) + ": " + std::to_string(phi.size()) +
+                                " area fractions but " + std::to_string(t1.size()) + " values");
+  if (!t1_std_error.empty() && t1_std_error.size() != t1.size())
+    throw std::invalid_argument(std::string(what) + ": " + std::to_string(t1_std_error.size()) +
+                                " standard errors for " + std::to_string(t1.size()) + " values");
+  const std::size_t m = phi.size();
+  Eigen::MatrixXd X(m, 2);
+  Eigen::VectorXd y(m);
+  std::vector<double> distinct;
+  for (std::size_t i = 0; i < m; ++i) {
+    if (!(phi[i] > 0) || !std::isfinite(phi[i]))
+      throw std::invalid_argument(std::string(what) + ": area fraction " + std::to_string(i) +
+                                  " = " + std::to_string(phi[i]) + " is not a number > 0");
+    if (!(t1[i] > 0) || !std::isfinite(t1[i]))
+      throw std::invalid_argument(std::string(what) + ": t1 " + std::to_string(i) + " = " +
+                                  std::to_string(t1[i]) + " is not a number > 0");
+    double w = 1;
+    if (!t1_std_error.empty()) {
+      if (!(t1_std_error[i] > 0) || !std::isfinite(t1_std_error[i]))
+        throw std::invalid_argument(std::string(what) + ": standard error " + std::to_string(i) +
+                                    " = " + std::to_string(t1_std_error[i]) +
+                                    " is not a number > 0");
+      w = t1[i] / t1_std_error[i];  // sigma of log t1 = sigma / t1
+    }
+    const auto row = Eigen::Index(i);
+    X(row, 0) = w, X(row, 1) = -w * std::log(phi[i]);  // (log A, n)
+    y[row] = w * std::log(t1[i]);
+    distinct.push_back(phi[i]);
+  }
+  std::sort(distinct.begin(), distinct.end());
+  distinct.erase(std::unique(distinct.begin(), distinct.end()), distinct.end());
+  if (distinct.size() < 2)
+    throw std::invalid_argument(std::string(what) + ": " + std::to_string(distinct.size()) +
+                                " distinct area fractions (of " + std::to_string(m) +
+                                " points); 2 parameters need at least 2");
+  const Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(X);
+  const Eigen::Vector2d p = qr.solve(y);
+  const double rss = (X * p - y).squaredNorm();
+  const Eigen::Matrix2d inverse = (X.transpose() * X).inverse();
+  const Eigen::Matrix2d cov =
+      m > 2 ? Eigen::Matrix2d(inverse * (rss / double(m - 2))) : Eigen::Matrix2d::Constant(kNaN);
+  // From (log A, n) to (A, n): d A = A d log A.
+  const double A = std::exp(p[0]);
+  const std::array<double, 2> unit = {A, 1.0};
+  PowerLawFit f;
+  f.A = {A, A * std::sqrt(cov(0, 0))};
+  f.n = {p[1], std::sqrt(cov(1, 1))};
+  f.C = {0, 0};
+  for (int i = 0; i < 2; ++i)
+    for (int j = 0; j < 2; ++j) f.stats.covariance[i][j] = cov(i, j) * unit[i] * unit[j];
+  f.stats.points = m;
+  f.stats.rss = rss;
+  f.stats.evaluations = 1;
+  f.stats.converged = true;
+  f.stats.status = "linear least squares in log-log";
+  return f;
+}
+
 }  // namespace mrf::dynamics

@@ -6,7 +6,11 @@
 //
 // and, across runs, the relaxation time against the area fraction (seed eq. 4.2),
 //
-//   t1(phi)   ≈ A phi^(−n) + C.
+//   t1(phi)   ≈ A phi^(−n) + C,
+//
+// and the same without the offset, t1 ≈ A phi^(−n): a straight line in log–log, whose
+// exponent is the slope. With C free, n and C trade off against each other over a few
+// fractions (docs/analysis.md), so the line is the steadier measure of how t1 scales.
 //
 // Plain functions on plain data, in whatever units the data come in (the fitted A and C
 // are in the unit of y, t1 in the unit of t). Each is an unweighted least-squares fit by
@@ -69,5 +73,13 @@ RelaxationFit fit_decay(std::span<const double> t, std::span<const double> y);
 /// is still scaled by chi² / (n − 3).
 PowerLawFit fit_power_law(std::span<const double> phi, std::span<const double> t1,
                           std::span<const double> t1_std_error = {});
+
+/// t1(phi) ≈ A phi^(−n), C = 0 not fitted: linear least squares of log t1 against
+/// log phi, at least 2 distinct phi > 0 and every t1 > 0 (else std::invalid_argument). With
+/// `t1_std_error`, each log t1 is weighted by t1 / sigma, its inverse standard error to
+/// first order. stats.rss is in log t1 squared (chi² weighted); the covariance, in the order
+/// (A, n, C) with C's row and column 0, is scaled by rss / (points − 2) (NaN with 2 points).
+PowerLawFit fit_power_law_without_offset(std::span<const double> phi, std::span<const double> t1,
+                                         std::span<const double> t1_std_error = {});
 
 }  // namespace mrf::dynamics

@@ -227,6 +227,65 @@ TEST_CASE("power law weighted by the runs' standard errors") {
                   std::invalid_argument);
 }
 
+TEST_CASE("power law without offset: a line in log-log, weighted by relative errors") {
+  using mrf::dynamics::fit_power_law_without_offset;
+  const std::vector<double> phi = {0.05, 0.1, 0.15, 0.2, 0.3};
+  auto law = [](double p) { return 3.4e-4 * std::pow(p, -1.75); };
+  std::vector<double> exact, measured, sigma;
+  Noise noise(5);
+  for (double p : phi) {
+    exact.push_back(law(p));
+    measured.push_back(law(p) * std::exp(0.05 * noise()));  // 5 % scatter
+    sigma.push_back(0.05 * measured.back());
+  }
+  const auto fit = fit_power_law_without_offset(phi, exact);
+  CHECK(fit.stats.converged);
+  CHECK(fit.A.value == doctest::Approx(3.4e-4).epsilon(1e-12));
+  CHECK(fit.n.value == doctest::Approx(1.75).epsilon(1e-12));
+  CHECK(fit.C.value == 0);
+  CHECK(fit.stats.rss < 1e-24);
+
+  const auto noisy = fit_power_law_without_offset(phi, measured);
+  check_within(noisy.A, 3.4e-4, 4);
+  check_within(noisy.n, 1.75, 4);
+  CHECK(noisy.n.std_error > 0.01);  // the scatter shows
+  // Equal relative errors weigh every point alike: the same line, and chi² is the RSS
+  // over 0.05².
+  const auto weighted = fit_power_law_without_offset(phi, measured, sigma);
+  CHECK(weighted.n.value == doctest::Approx(noisy.n.value).epsilon(1e-12));
+  CHECK(weighted.stats.rss == doctest::Approx(noisy.stats.rss / (0.05 * 0.05)).epsilon(1e-9));
+  CHECK(weighted.n.std_error == doctest::Approx(noisy.n.std_error).epsilon(1e-9));
+  // One point known a hundred times better pulls the line through it.
+  sigma[2] /= 100;
+  const auto pulled = fit_power_law_without_offset(phi, measured, sigma);
+  const double at = pulled.A.value * std::pow(phi[2], -pulled.n.value);
+  CHECK(std::abs(at / measured[2] - 1) <
+        std::abs(noisy.A.value * std::pow(phi[2], -noisy.n.value) / measured[2] - 1));
+
+  // Two fractions: the line through them, no standard errors.
+  const auto two = fit_power_law_without_offset(std::span(phi).first(2), std::span(exact).first(2));
+  CHECK(two.n.value == doctest::Approx(1.75).epsilon(1e-12));
+  CHECK(std::isnan(two.n.std_error));
+
+  // Where the offset is real, the three-parameter fit finds it and the line's slope is
+  // something else: the two answer different questions (docs/analysis.md).
+  auto seed_law = [](double p) { return 0.0037 * std::pow(p, -0.95) - 0.01; };
+  std::vector<double> seed_t1;
+  for (double p : phi) seed_t1.push_back(seed_law(p));
+  CHECK(mrf::dynamics::fit_power_law(phi, seed_t1).n.value == doctest::Approx(0.95).epsilon(1e-6));
+  CHECK(fit_power_law_without_offset(phi, seed_t1).n.value > 1.5);
+
+  CHECK_THROWS_WITH_AS(fit_power_law_without_offset(std::vector{0.1, 0.1}, std::vector{1.0, 2.0}),
+                       doctest::Contains("1 distinct area fractions"), std::invalid_argument);
+  CHECK_THROWS_WITH_AS(fit_power_law_without_offset(std::vector{0.1, 0.2}, std::vector{1.0, -2.0}),
+                       doctest::Contains("t1 1 = -2"), std::invalid_argument);
+  CHECK_THROWS_WITH_AS(fit_power_law_without_offset(std::vector{0.0, 0.2}, std::vector{1.0, 2.0}),
+                       doctest::Contains("area fraction 0"), std::invalid_argument);
+  CHECK_THROWS_WITH_AS(fit_power_law_without_offset(std::vector{0.1, 0.2}, std::vector{1.0, 2.0},
+                                                    std::vector{1.0, 0.0}),
+                       doctest::Contains("standard error 1"), std::invalid_argument);
+}
+
 TEST_CASE("data that do not determine the parameters are reported, not fitted") {
   const auto t = linspace(0.0, 1.0, 20);
   const std::vector<double> flat(20, 1.5);

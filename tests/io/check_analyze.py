@@ -22,6 +22,8 @@ import sys
 import tempfile
 import xml.etree.ElementTree as ET
 
+import numpy as np
+
 HEADER = ("step,t,dt,mu_eff,mu_eff_flux,kinetic_energy,min_gap,lyapunov,gmres_iterations,"
           "gmres_residual,rejected,clusters,mean_cluster,largest_cluster,bond_orientation,"
           "wall_seconds")
@@ -187,10 +189,19 @@ def check_seed(exe, examples):
         law_e = analysis["power_law"]["kinetic_energy"]  # t1 / 2: A and C halve, n stays
         within(law_e["n"], LAW[1]), within(law_e["A"], LAW[0] / 2)
         assert law["A"]["unit"] == "s" and law["n"]["unit"] == "1"
+        # Without the offset: the weighted line through log t1 against log phi.
+        line = law["without_offset"]
+        assert line["model"] == "A phi^-n" and line["weighted"] and line["points"] == 5, line
+        x, y = np.log(law["area_fractions"]), np.log(law["t1"])
+        w = np.array(law["t1"]) / np.array(law["t1_std_error"])
+        slope, intercept = np.polyfit(x, y, 1, w=w)
+        assert math.isclose(line["n"]["value"], -slope, rel_tol=1e-9), (line, slope)
+        assert math.isclose(line["A"]["value"], math.exp(intercept), rel_tol=1e-9)
 
         table = mrfluid(exe, "analyze", *dirs).stdout
         assert "phi = 0.0507" in table and "phi = 0.3054" in table, table
         assert "t1 from mu_eff = A phi^-n + C: A = " in table, table
+        assert "    A phi^-n: A = " in table, table
 
         figures = os.path.join(tmp, "figures")
         p = mrfluid(exe, "plot", *dirs, "--out", figures)

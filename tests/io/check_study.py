@@ -100,12 +100,20 @@ def check_study_outputs(out, plan):
         law = j["power_law"][o]
         assert law["seed"]["n"] == n and law["model"] == "A phi^-n + C"
         assert "n" in law or "error" in law, law
+        line = law["without_offset"]
+        assert line["model"] == "A phi^-n" and ("n" in line or "error" in line), line
+    # The seed's line, through its five t1 of mu_eff (SPEC §6), fitted independently.
+    seed_t1 = {0.05: 0.055, 0.10: 0.025, 0.15: 0.0099, 0.20: 0.0057, 0.30: 0.0025}
+    slope, _ = np.polyfit(np.log(list(seed_t1)), np.log(list(seed_t1.values())), 1)
+    seed_line = j["power_law"]["mu_eff"]["without_offset"]["seed"]
+    assert abs(seed_line["n"] + slope) < 1e-9, (seed_line, slope)
+    assert "seed" not in j["power_law"]["kinetic_energy"]["without_offset"]
     with open(os.path.join(out, "study.md")) as f:
         md = f.read()
     for text in ("| case | φ | N | fits | A | t1 (s) | C | μ_eff at t_end | seed A | seed t1 (s) "
                  "| seed C |",
                  "| 0.95 |", "| 1.1 |", "--quick", "not the seed's experiment",
-                 "| seed-30-s2 |"):
+                 "| seed-30-s2 |", "## t1 = A φ^(−n) without the offset: a line in log–log"):
         assert text in md, text
     return j
 
