@@ -5,7 +5,8 @@
                           (chain_id of trajectory.h5; seed Fig. 1-3)
   mu_eff.<fmt>            mu_eff(t) of every run with its fit A (1 - exp(-t/t1)) + C (Fig. 4)
   kinetic_energy.<fmt>    E(t) of every run with its fit A exp(-t/t1) + C (Fig. 6)
-  t1.<fmt>                t1 against the area fraction with the power law A phi^-n + C,
+  t1.<fmt>                t1 against the area fraction with the power law A phi^-n + C
+                          (solid) and the line A phi^-n (dashed),
                           from mu_eff and from E (Fig. 5, 7), when the analysis has one
 
 `mrfluid plot DIR...` runs the analysis, writes it to FIGDIR/analysis.json and calls
@@ -200,6 +201,10 @@ def relaxation_times(analysis, out, formats, written):
             law = laws[observable]
             ax.plot(pp, A * pp ** -n + C, "-", color=colour, lw=1,
                     label=f"A φ^−n + C: n = {with_error(law['n'])}")
+            line = law.get("without_offset", {})
+            if "error" not in line and line.get("n", {}).get("value") is not None:
+                ax.plot(pp, line["A"]["value"] * pp ** -line["n"]["value"], "--", color=colour,
+                        lw=1, label=f"A φ^−n: n = {with_error(line['n'])}")
     ax.set_xscale("log")
     ax.set_yscale("log")
     ax.set_xlabel("area fraction φ")
