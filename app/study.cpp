@@ -99,6 +99,12 @@ json power_law(const json& cases, const char* observable, const std::string& tim
   for (const SeedLaw& s : kSeedLaws)
     if (std::string(s.observable) == observable)
       j["seed"] = {{"A", s.A}, {"n", s.n}, {"C", s.C}, {"time_unit", "s"}};
+  if (time_unit == "mixed") {  // no law across runs in tau and in s
+    const char* why = "the runs' times are in different units (tau and s)";
+    j["error"] = why;
+    j["without_offset"] = {{"model", "A phi^-n"}, {"error", why}};
+    return j;
+  }
   const bool weighted = std::all_of(sigma.begin(), sigma.end(), [](double s) { return s > 0; });
   try {
     const auto f = dynamics::fit_power_law(phi, t1, weighted ? sigma : std::vector<double>{});
@@ -188,10 +194,7 @@ json study_results(const json& analysis, const std::vector<StudyGroup>& groups, 
     cases.push_back(std::move(c));
   }
   json laws;
-  for (const char* o : kObservables)
-    laws[o] = time_unit == "mixed"
-                  ? json{{"error", "the runs' times are in different units (tau and s)"}}
-                  : power_law(cases, o, time_unit);
+  for (const char* o : kObservables) laws[o] = power_law(cases, o, time_unit);
   json results = about;
   results["time_unit"] = time_unit;
   results["cases"] = cases;

@@ -250,8 +250,47 @@ def check_errors(exe, study_file):
         p, _ = study(exe, study_file, "--quick", "--out", out, expect=2)
         assert out in p.stderr and "--force" in p.stderr, p.stderr
         assert os.listdir(out) == ["notes.txt"]
+        check_mixed_units(exe, tmp)
     finally:
         shutil.rmtree(tmp)
+
+
+TINY_SI = """units = "si"
+[domain]
+kind = "box"
+size = [1.8e-5, 1.8e-5]
+[field]
+H0 = 1.33e4
+[particles]
+radius = 1.5e-6
+mu_r = 100.0
+positions = [[6.0e-6, 6.0e-6], [1.2e-5, 6.75e-6], [6.75e-6, 1.2e-5], [1.2e-5, 1.2e-5]]
+[dynamics]
+t_end = 3.0e-4
+"""
+
+
+def check_mixed_units(exe, tmp):
+    """Cases in reduced units and in SI: the runs and tables, but no law across them."""
+    data = os.path.join(os.path.dirname(os.path.abspath(__file__)), "data")
+    with open(os.path.join(data, "tiny_run.toml")) as f:
+        reduced = f.read().replace("t_end = 2.0", "t_end = 0.5")
+    for name, text in (("tiny-r.toml", reduced), ("tiny-si.toml", TINY_SI)):
+        with open(os.path.join(tmp, name), "w") as f:
+            f.write(text)
+    mixed = os.path.join(tmp, "mixed.toml")
+    with open(mixed, "w") as f:
+        f.write('cases = ["tiny-r.toml", "tiny-si.toml"]\nseeds = [1]\n')
+    out = os.path.join(tmp, "mixed")
+    study(exe, mixed, "--out", out, "--no-figures", "--threads", "1")
+    j = load(os.path.join(out, "study.json"))
+    assert j["time_unit"] == "mixed", j["time_unit"]
+    for o in ("mu_eff", "kinetic_energy"):
+        law = j["power_law"][o]
+        assert "different units" in law["error"] and "seed" in law, law
+        assert "different units" in law["without_offset"]["error"], law
+    with open(os.path.join(out, "study.md")) as f:
+        assert f.read().count("different units") == 4
 
 
 if __name__ == "__main__":
