@@ -64,6 +64,25 @@ double stage_stiffness(const std::vector<Vec2>& f_a, const std::vector<Vec2>& f_
   return dy > 0 ? std::sqrt(df / dy) : 0;
 }
 
+// A step's error estimate over the particles (DynamicsOptions::error_norm), from each
+// particle's displacement error e_k (R).
+class ErrorEstimate {
+ public:
+  explicit ErrorEstimate(ErrorNorm norm) : norm_(norm) {}
+  void add(double ex, double ey) {
+    largest_ = std::max(largest_, std::hypot(ex, ey));
+    squares_ += ex * ex + ey * ey, ++count_;
+  }
+  double value() const {
+    return norm_ == ErrorNorm::max || count_ == 0 ? largest_ : std::sqrt(squares_ / double(count_));
+  }
+
+ private:
+  ErrorNorm norm_;
+  double largest_ = 0, squares_ = 0;
+  std::size_t count_ = 0;
+};
+
 }  // namespace
 
 struct Simulation::Impl {
@@ -222,18 +241,16 @@ struct Simulation::Impl {
     Attempt a = end_of_step(moved(problem, h, {{b1, &k1}, {b2, &s2.v}, {b3, &s3.v}}), s3, &s2, 1.0);
     if (a.cause) return a;
     const auto& k4 = a.end.v;
-    double err = 0;
-    for (std::size_t k = 0; k < k1.size(); ++k) {
-      const double ex = h * (e1 * k1[k][0] + e2 * s2.v[k][0] + e3 * s3.v[k][0] + e4 * k4[k][0]);
-      const double ey = h * (e1 * k1[k][1] + e2 * s2.v[k][1] + e3 * s3.v[k][1] + e4 * k4[k][1]);
-      err = std::max(err, std::hypot(ex, ey));
-    }
+    ErrorEstimate err(opt.error_norm);
+    for (std::size_t k = 0; k < k1.size(); ++k)
+      err.add(h * (e1 * k1[k][0] + e2 * s2.v[k][0] + e3 * s3.v[k][0] + e4 * k4[k][0]),
+              h * (e1 * k1[k][1] + e2 * s2.v[k][1] + e3 * s3.v[k][1] + e4 * k4[k][1]));
     // The last two stages are a quarter step apart.
     a.stiffness = stage_stiffness(s3.v, k4, centres(y3), centres(a.next));
     a.stiff_direction.resize(k1.size());
     for (std::size_t k = 0; k < k1.size(); ++k)
       a.stiff_direction[k] = {k4[k][0] - s3.v[k][0], k4[k][1] - s3.v[k][1]};
-    return judged(std::move(a), err);
+    return judged(std::move(a), err.value());
   }
 
   // RKC2 with s stages (dynamics/rkc.hpp). Each stage's solve starts from the stage
@@ -281,13 +298,11 @@ struct Simulation::Impl {
     // miss (a 6-particle chain: 14 / tau estimated, RKC2 held at 22 / tau).
     a.stiffness = stage_stiffness(from->v, a.end.v, y_jm2, y_jm1);
     a.beta = scheme.beta;
-    double err = 0;
-    for (std::size_t k = 0; k < M; ++k) {
-      const double ex = rkc2_error(y0[k][0], y_jm1[k][0], h, f0[k][0], a.end.v[k][0]);
-      const double ey = rkc2_error(y0[k][1], y_jm1[k][1], h, f0[k][1], a.end.v[k][1]);
-      err = std::max(err, std::hypot(ex, ey));
-    }
-    return judged(std::move(a), err);
+    ErrorEstimate err(opt.error_norm);
+    for (std::size_t k = 0; k < M; ++k)
+      err.add(rkc2_error(y0[k][0], y_jm1[k][0], h, f0[k][0], a.end.v[k][0]),
+              rkc2_error(y0[k][1], y_jm1[k][1], h, f0[k][1], a.end.v[k][1]));
+    return judged(std::move(a), err.value());
   }
 
   // The spectral radius of the projected right-hand side's Jacobian at the step's start

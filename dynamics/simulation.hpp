@@ -28,11 +28,23 @@ enum class Integrator {
   rkc2,
 };
 
+/// How a step's error estimate is taken over the particles, in R.
+enum class ErrorNorm {
+  /// The largest particle's: every particle's displacement error within the tolerance.
+  max,
+  /// The root mean square over the particles (as CVODE's and Hairer's codes weigh
+  /// components): a few particles may err by more, while the configuration as a whole
+  /// keeps to the tolerance. In the seed's 30 % case a few dozen particles sliding in
+  /// clusters hold the max norm's steps; docs/dynamics.md.
+  rms,
+};
+
 struct DynamicsOptions {
   Integrator integrator = Integrator::adaptive;
+  ErrorNorm error_norm = ErrorNorm::max;
   double t_end = 100;       ///< reduced time (tau)
   double gap_min = 0.04;    ///< hard-sphere gap, in R (particle-particle and wall)
-  double tolerance = 1e-3;  ///< local error per step, in R (max over particles)
+  double tolerance = 1e-3;  ///< local error per step, in R (in error_norm over particles)
   double dt_max = 1.0;      ///< largest step, tau
   double dt_initial = 0;    ///< first step; 0: from the initial speeds
   double repulsion_A = 1;   ///< SPEC §4.1, force unit mu0 H0^2 R

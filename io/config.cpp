@@ -127,6 +127,8 @@ dynamics::DynamicsOptions build_dynamics_options(const CaseTable& t, const Scale
   o.integrator = integrator == "rkc2"               ? dynamics::Integrator::rkc2
                  : integrator == "bogacki-shampine" ? dynamics::Integrator::bogacki_shampine
                                                     : dynamics::Integrator::adaptive;
+  o.error_norm =
+      t.text("dynamics.error_norm") == "rms" ? dynamics::ErrorNorm::rms : dynamics::ErrorNorm::max;
   o.repulsion_A = s.reduced(t, "dynamics.repulsion_A");
   o.repulsion_beta = s.reduced(t, "dynamics.repulsion_beta");
   return o;

@@ -15,6 +15,7 @@ constexpr std::string_view kDomains[] = {"box", "free"};
 constexpr std::string_view kDiscretizations[] = {"fourier", "panel"};
 // Must match dynamics::Integrator (io/config.cpp maps them).
 constexpr std::string_view kIntegrators[] = {"adaptive", "bogacki-shampine", "rkc2"};
+constexpr std::string_view kErrorNorms[] = {"max", "rms"};
 // The three ways of giving the particles; each excludes the other two.
 constexpr std::string_view kNotPositions[] = {"particles.file", "particles.count"};
 constexpr std::string_view kNotFile[] = {"particles.positions", "particles.count"};
@@ -146,8 +147,15 @@ const KeySpec kSchema[] = {
      .dimension = Dimension::length,
      .range = Range::positive,
      .default_value = "1e-3",
-     .meaning = "local error allowed per time step: the largest error of a particle's "
-                "displacement"},
+     .meaning = "local error allowed per time step, of the particles' displacements in "
+                "dynamics.error_norm"},
+    {.path = "dynamics.error_norm",
+     .type = string,
+     .default_value = R"("max")",
+     .meaning = "how a step's error is taken over the particles: \"max\", the largest "
+                "particle's; \"rms\", their root mean square, which lets a few particles err "
+                "more and takes longer steps in dense cases (docs/dynamics.md)",
+     .choices = kErrorNorms},
     {.path = "dynamics.integrator",
      .type = string,
      .default_value = R"("adaptive")",

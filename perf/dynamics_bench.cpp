@@ -22,7 +22,7 @@ int main(int argc, char** argv) {
   int cluster_size = 8;
   std::size_t cluster_unknowns = 256;
   double reuse_shift = 0.05, cluster_gap = 0, fmm_reuse_shift = 0.1;
-  std::string positions, save_state, restore_state, integrator = "adaptive";
+  std::string positions, save_state, restore_state, integrator = "adaptive", error_norm = "max";
   app.add_option("--count", count, "particles (seed: 170, 341, 511, 682, 1024)");
   app.add_option("--t-end", t_end, "simulated time, tau (0.09 s is 142 tau at Re = 1e-3)");
   app.add_option("--max-steps", max_steps, "stop after this many accepted steps");
@@ -31,6 +31,8 @@ int main(int argc, char** argv) {
   app.add_option("--tolerance", tolerance, "local error per step, R");
   app.add_option("--integrator", integrator, "adaptive (the default), bogacki-shampine or rkc2")
       ->check(CLI::IsMember({"adaptive", "bogacki-shampine", "rkc2"}));
+  app.add_option("--error-norm", error_norm, "max (the default) or rms over the particles")
+      ->check(CLI::IsMember({"max", "rms"}));
   app.add_option("--seed", seed, "placement seed");
   app.add_flag("--trace", trace, "one line per accepted step on stderr (t, dt, rejected, GMRES)");
   app.add_option(
@@ -75,6 +77,8 @@ int main(int argc, char** argv) {
       {.integrator = integrator == "rkc2"       ? mrf::dynamics::Integrator::rkc2
                      : integrator == "adaptive" ? mrf::dynamics::Integrator::adaptive
                                                 : mrf::dynamics::Integrator::bogacki_shampine,
+       .error_norm =
+           error_norm == "rms" ? mrf::dynamics::ErrorNorm::rms : mrf::dynamics::ErrorNorm::max,
        .t_end = t_end,
        .tolerance = tolerance,
        .max_steps = max_steps});
@@ -120,6 +124,7 @@ int main(int argc, char** argv) {
       {"accuracy", accuracy},
       {"tolerance", tolerance},
       {"integrator", integrator},
+      {"error_norm", error_norm},
       {"cluster_gap", cluster_gap},
       {"cluster_size", cluster_size},
       {"cluster_unknowns", cluster_unknowns},

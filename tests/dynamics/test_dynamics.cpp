@@ -305,3 +305,29 @@ TEST_CASE("far apart along the field, two disks close in as mutually induced dip
   const double order2 = std::log2(std::abs(leading[0] / leading[1]));
   CHECK(order2 == doctest::Approx(2).epsilon(0.15));  // O(r^-2) without mutual induction
 }
+
+// The rms error norm (DynamicsOptions::error_norm): where only a pair moves among
+// particles that hardly do, its estimate is the pair's error times sqrt(2/M), so its steps
+// are longer than the max norm's, and the hard-sphere rule holds all the same.
+TEST_CASE("the rms error norm: longer steps where few particles move, gap_min held") {
+  bem::Problem p = free_pair(0.6, true);
+  for (int i = 0; i < 18; ++i)  // 30 R apart and from the pair: nearly still
+    p.particles.push_back(
+        {.x = 30.0 * (1 + i % 6), .y = 30.0 * (i / 6 - 1), .radius = 1, .mu_r = 100});
+  long steps[2] = {};
+  double gap[2] = {};
+  for (auto norm : {dynamics::ErrorNorm::max, dynamics::ErrorNorm::rms}) {
+    const DynamicsOptions o{.error_norm = norm, .t_end = 4, .gap_min = 0.04, .tolerance = 1e-5};
+    Simulation s(p, fast, o);
+    s.run([&](const Simulation&, const dynamics::Observables& obs) {
+      CHECK(obs.min_gap >= o.gap_min * (1 - 1e-9));
+    });
+    const int k = norm == dynamics::ErrorNorm::rms;
+    steps[k] = s.observables().step + s.observables().rejected;
+    gap[k] = pair_gap(s.problem());
+  }
+  MESSAGE("attempts: max ", steps[0], ", rms ", steps[1]);
+  CHECK(gap[0] == doctest::Approx(0.04).epsilon(0.05));
+  CHECK(gap[1] == doctest::Approx(0.04).epsilon(0.05));
+  CHECK(steps[1] < 0.85 * steps[0]);  // 59 and 45 when written
+}

@@ -64,6 +64,7 @@ gap_min = 0.01
 tolerance = 1e-4
 dt_max = 0.5
 integrator = "bogacki-shampine"
+error_norm = "rms"
 repulsion_A = 2.0
 repulsion_beta = 20.0
 [output]
@@ -73,6 +74,7 @@ every = 10)"));
   CHECK(c.dynamics.tolerance == 1e-4);
   CHECK(c.dynamics.dt_max == 0.5);
   CHECK(c.dynamics.integrator == mrf::dynamics::Integrator::bogacki_shampine);
+  CHECK(c.dynamics.error_norm == mrf::dynamics::ErrorNorm::rms);
   CHECK(run_case(with("t_end = 2.0", "t_end = 2.0\nintegrator = \"rkc2\"")).dynamics.integrator ==
         mrf::dynamics::Integrator::rkc2);
   CHECK(c.dynamics.repulsion_A == 2.0);
@@ -92,6 +94,7 @@ TEST_CASE("dynamics config: absent keys take the schema's defaults, which are th
   CHECK(c.dynamics.tolerance == d.tolerance);
   CHECK(c.dynamics.dt_max == d.dt_max);
   CHECK(c.dynamics.integrator == d.integrator);
+  CHECK(c.dynamics.error_norm == d.error_norm);
   CHECK(c.dynamics.repulsion_A == d.repulsion_A);
   CHECK(c.dynamics.repulsion_beta == d.repulsion_beta);
   CHECK(c.dynamics.max_steps == d.max_steps);
@@ -170,6 +173,8 @@ TEST_CASE("dynamics config: values out of range name the key") {
       {"t_end = 2.0", "t_end = 2.0\nintegrator = \"rk4\"",
        "dynamics.integrator = \"rk4\": expected one of \"adaptive\", \"bogacki-shampine\", "
        "\"rkc2\""},
+      {"t_end = 2.0", "t_end = 2.0\nerror_norm = \"l2\"",
+       "dynamics.error_norm = \"l2\": expected one of \"max\", \"rms\""},
       {"t_end = 2.0", "t_end = 2.0\nreynolds = 7.4",
        "dynamics.reynolds = 7.4: expected a number in (0, 7.4)"},
       {"t_end = 2.0", "t_end = 2.0\nreynolds = 10", "dynamics.reynolds = 10:"},
