@@ -116,6 +116,7 @@ BoundaryMesh discretize(const Problem& problem, const SolverOptions& options) {
     const double gap = gaps[k] / p.radius;
     int n = options.nodes_per_particle;
     if (n <= 0) n = panel ? 64 : fourier_nodes(gap, accuracy);
+    if (options.resolution != 1) n = int(std::ceil(n * options.resolution));
     if (n % 2) ++n;
     n = std::max(n, 8);
     mesh.nodes_per_particle.push_back(n);

@@ -172,6 +172,8 @@ Solver::Solver(const Problem& problem, SolverOptions options) : impl_(std::make_
   validate(problem);
   if (!(options.accuracy > 0 && options.accuracy < 1))
     throw std::invalid_argument("solver accuracy must be in (0, 1)");
+  if (!(options.resolution > 0 && std::isfinite(options.resolution)))
+    throw std::invalid_argument("solver resolution must be a number > 0");
   if (options.tolerance < 0 || options.tolerance >= 1)
     throw std::invalid_argument("solver tolerance must be in (0, 1), or 0 for the default");
   auto& m = *impl_;

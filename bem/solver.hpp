@@ -45,6 +45,10 @@ struct SolverOptions {
   /// Fixed nodes (or panels) per particle; 0: chosen per particle from `accuracy`
   /// (fourier) or 64 (panel).
   int nodes_per_particle = 0;
+  /// Multiplies every particle's node (panel) count, fixed or chosen from `accuracy`: 2 is
+  /// twice the resolution at the same FMM accuracy, GMRES tolerance and wall panels, the
+  /// refinement a convergence check asks for. Must be > 0.
+  double resolution = 1;
   /// Target relative accuracy of the forces; sets resolution, FMM accuracy and, when
   /// `tolerance` is 0, the GMRES tolerance.
   double accuracy = 1e-6;

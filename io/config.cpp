@@ -110,6 +110,7 @@ bem::SolverOptions build_solver_options(const CaseTable& t) {
     fail(t.where("solver.discretization"), e.what());
   }
   o.nodes_per_particle = t.integer("solver.nodes_per_particle");
+  o.resolution = t.number("solver.resolution");
   o.accuracy = t.number("solver.accuracy");
   o.tolerance = t.has("solver.tolerance") ? t.number("solver.tolerance") : 0;  // 0: accuracy/10
   o.max_iterations = t.integer("solver.max_iterations");

@@ -105,6 +105,13 @@ const KeySpec kSchema[] = {
      .default_value = "0",
      .meaning = "fixed nodes (or panels) per particle; 0: chosen per particle from accuracy "
                 "(fourier) or 64 (panel)"},
+    {.path = "solver.resolution",
+     .type = number,
+     .range = Range::positive,
+     .default_value = "1",
+     .meaning = "multiplies every particle's nodes (or panels), fixed or chosen from "
+                "accuracy: 2 is twice the resolution at the same FMM accuracy and GMRES "
+                "tolerance, for convergence checks"},
     {.path = "solver.accuracy",
      .type = number,
      .range = Range::open_unit,

@@ -58,7 +58,7 @@ int main(int argc, char** argv) {
   int count = 170, threads = 1, repeat = 3;
   double accuracy = 1e-4, gap = 0.04, mu_r = 2000;
   unsigned seed = 1;
-  double tolerance = 0, cluster_gap = 0, fraction = 0;
+  double tolerance = 0, cluster_gap = 0, fraction = 0, resolution = 1;
   bool reference = false, solve_only = false, no_mean_completion = false, no_cross_checks = false,
        no_relax = false;
   std::string disc = "fourier", positions;
@@ -75,6 +75,8 @@ int main(int argc, char** argv) {
   app.add_option("--nodes", nodes,
                  "nodes (panels) per particle, the same on every particle (0: chosen from "
                  "the accuracy and each particle's gap; panel: 64)");
+  app.add_option("--resolution", resolution,
+                 "multiplies every particle's nodes (2: twice the resolution)");
   app.add_option(
       "--cluster-gap", cluster_gap,
       "preconditioner clusters within this gap, R (0: none, the default; 0.25 joins pairs)");
@@ -116,6 +118,7 @@ int main(int argc, char** argv) {
     auto t0 = clock_type::now();
     mrf::bem::Solver solver(problem, {.discretization = mrf::bem::parse_discretization(disc),
                                       .nodes_per_particle = nodes,
+                                      .resolution = resolution,
                                       .accuracy = accuracy,
                                       .tolerance = tolerance,
                                       .cluster_gap = cluster_gap,
@@ -167,6 +170,7 @@ int main(int argc, char** argv) {
       {"relax_products", !no_relax},
       {"mean_fmm_terms", last.mean_fmm_terms},
       {"cluster_gap", cluster_gap},
+      {"resolution", resolution},
       {"cluster_size", cluster_size},
       {"cluster_unknowns", cluster_unknowns},
       {"positions", positions},

@@ -21,7 +21,7 @@ int main(int argc, char** argv) {
   bool trace = false;
   int cluster_size = 8;
   std::size_t cluster_unknowns = 256;
-  double reuse_shift = 0.05, cluster_gap = 0, fmm_reuse_shift = 0.1;
+  double reuse_shift = 0.05, cluster_gap = 0, fmm_reuse_shift = 0.1, resolution = 1;
   std::string positions, save_state, restore_state, integrator = "adaptive", error_norm = "max";
   app.add_option("--count", count, "particles (seed: 170, 341, 511, 682, 1024)");
   app.add_option("--t-end", t_end, "simulated time, tau (0.09 s is 142 tau at Re = 1e-3)");
@@ -29,6 +29,8 @@ int main(int argc, char** argv) {
   app.add_option("--threads", threads, "worker threads");
   app.add_option("--accuracy", accuracy, "force accuracy of each solve");
   app.add_option("--tolerance", tolerance, "local error per step, R");
+  app.add_option("--resolution", resolution,
+                 "multiplies every particle's nodes (2: twice the resolution)");
   app.add_option("--integrator", integrator, "adaptive (the default), bogacki-shampine or rkc2")
       ->check(CLI::IsMember({"adaptive", "bogacki-shampine", "rkc2"}));
   app.add_option("--error-norm", error_norm, "max (the default) or rms over the particles")
@@ -67,7 +69,8 @@ int main(int argc, char** argv) {
   const auto t0 = std::chrono::steady_clock::now();
   mrf::dynamics::Simulation sim(
       p,
-      {.accuracy = accuracy,
+      {.resolution = resolution,
+       .accuracy = accuracy,
        .cluster_gap = cluster_gap,
        .cluster_size = cluster_size,
        .cluster_unknowns = cluster_unknowns,
@@ -126,6 +129,7 @@ int main(int argc, char** argv) {
       {"integrator", integrator},
       {"error_norm", error_norm},
       {"cluster_gap", cluster_gap},
+      {"resolution", resolution},
       {"cluster_size", cluster_size},
       {"cluster_unknowns", cluster_unknowns},
       {"reuse_shift", reuse_shift},

@@ -202,3 +202,37 @@ TEST_CASE("cluster preconditioner: blocks of a cluster that kept its shape are r
     for (int c = 0; c < 2; ++c)
       CHECK(std::abs(reused.forces[k][c] - fresh.forces[k][c]) < 1e-8 * fmax);
 }
+
+TEST_CASE("two disks at 4% gap: twice the resolution doubles the nodes and squares the error") {
+  // The forces converge like C rho^n in the nodes n (discretization.cpp), so doubling n
+  // at a fixed accuracy takes the relative error e to about e^2 / C: far below e.
+  for (bool along : {true, false}) {
+    CAPTURE(along);
+    const auto p = pair(0.04, 2000, along);
+    const double ref = force_on_second(p, Discretization::fourier, 320, along, 1e-13);
+    const double acc = 1e-3;
+    double error[2] = {0, 0};
+    int nodes[2] = {0, 0};
+    for (int i = 0; i < 2; ++i) {
+      // The GMRES tolerance and the FMM accuracy stay at acc's; only the nodes change.
+      Solver s(p, {.resolution = 1.0 + i, .accuracy = acc, .tolerance = 1e-12, .threads = 2});
+      const auto r = s.solve();
+      REQUIRE(r.converged);
+      error[i] = std::abs(r.forces[1][along ? 1 : 0] - ref) / std::abs(ref);
+      nodes[i] = r.nodes_per_particle[0];
+    }
+    CAPTURE(error[0]);
+    CAPTURE(error[1]);
+    CHECK(nodes[1] == 2 * nodes[0]);
+    CHECK(error[0] < acc);
+    CHECK(error[1] < 1e-3 * error[0]);
+  }
+}
+
+TEST_CASE("the solver refuses a resolution that is not a number > 0") {
+  const auto p = pair(0.5, 10, true);
+  for (double bad : {0.0, -1.0, std::nan("")}) {
+    CAPTURE(bad);
+    CHECK_THROWS_AS(Solver(p, {.resolution = bad}), std::invalid_argument);
+  }
+}

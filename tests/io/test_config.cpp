@@ -83,6 +83,7 @@ TEST_CASE("config: a good box case parses to the expected problem and options") 
 TEST_CASE("config: every solver key is read") {
   const Case c = parse_case(with("accuracy = 1e-6", R"(discretization = "panel"
 nodes_per_particle = 128
+resolution = 2.5
 accuracy = 1e-4
 tolerance = 1e-9
 max_iterations = 50
@@ -90,6 +91,7 @@ restart = 20)"),
                             "case.toml");
   CHECK(c.solver.discretization == mrf::bem::Discretization::panel);
   CHECK(c.solver.nodes_per_particle == 128);
+  CHECK(c.solver.resolution == 2.5);
   CHECK(c.solver.accuracy == 1e-4);
   CHECK(c.solver.tolerance == 1e-9);
   CHECK(c.solver.max_iterations == 50);
@@ -104,6 +106,7 @@ TEST_CASE("config: absent keys take the schema's defaults, which are bem's") {
   const mrf::bem::Problem bem_problem;
   CHECK(c.solver.discretization == bem_options.discretization);
   CHECK(c.solver.nodes_per_particle == bem_options.nodes_per_particle);
+  CHECK(c.solver.resolution == bem_options.resolution);
   CHECK(c.solver.accuracy == bem_options.accuracy);
   CHECK(c.solver.tolerance == bem_options.tolerance);
   CHECK(c.solver.max_iterations == bem_options.max_iterations);
@@ -228,6 +231,7 @@ TEST_CASE("config: non-physical values are rejected, naming the key") {
       {"H0 = 1.0", "H0 = inf", "field.H0 = inf: not finite"},
       {"mu_r = 2000.0", "mu_r = -inf", "particles.mu_r = -inf: not finite"},
       {"accuracy = 1e-6", "accuracy = 0.0", "solver.accuracy = 0.0: expected a number in (0, 1)"},
+      {"accuracy = 1e-6", "resolution = 0", "solver.resolution = 0: expected a number > 0"},
       {"accuracy = 1e-6", "accuracy = 1.0", "solver.accuracy"},
       {"accuracy = 1e-6", "tolerance = 1.5", "solver.tolerance"},
       {"accuracy = 1e-6", "tolerance = -1e-9", "solver.tolerance"},
