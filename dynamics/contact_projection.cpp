@@ -32,10 +32,156 @@ double worst_violation(std::span<const ContactRow> rows, std::span<const Vec2> u
   return worst;
 }
 
+// The programme by a primal-dual interior point method (Mehrotra's predictor-corrector,
+// Nocedal & Wright, Numerical Optimization, 2nd ed., section 16.6) with slacks s = J u + a
+// >= 0 and multipliers lambda >= 0, u = u0 + J^T lambda at the optimum. Each Newton step
+// solves (I + J^T D J) du = r, D = lambda / s: positive definite however degenerate the
+// rows are, where the active set's J_A J_A^T is singular on a jammed cluster (more
+// contacts than freedoms) and its multipliers are not unique. Only particles some row
+// touches are unknowns. False if it did not converge; u then holds no answer.
+bool interior_point(std::span<const ContactRow> rows, std::span<const Vec2> u0, std::span<Vec2> u,
+                    double tol) {
+  const std::size_t m = rows.size();
+  // Unknowns: the touched particles, 2 each, in order of first appearance.
+  std::vector<int> var(u0.size(), -1);
+  std::vector<std::size_t> particle;
+  auto index_of = [&](std::size_t k) {
+    if (var[k] < 0) var[k] = int(particle.size()), particle.push_back(k);
+    return var[k];
+  };
+  std::vector<std::array<int, 2>> at(m);  // the row's unknowns (k, l; -1 for a wall)
+  for (std::size_t i = 0; i < m; ++i)
+    at[i] = {index_of(rows[i].k), rows[i].l == ContactRow::wall ? -1 : index_of(rows[i].l)};
+  const int n = 2 * int(particle.size());
+  Eigen::VectorXd x0(n), x(n);
+  for (std::size_t j = 0; j < particle.size(); ++j)
+    x0[int(2 * j)] = u0[particle[j]][0], x0[int(2 * j + 1)] = u0[particle[j]][1];
+  auto J = [&](const Eigen::VectorXd& v, std::size_t i) {  // J_i v
+    const auto [k, l] = at[i];
+    const auto& nn = rows[i].n;
+    double d = -(nn[0] * v[2 * k] + nn[1] * v[2 * k + 1]);
+    if (l >= 0) d += nn[0] * v[2 * l] + nn[1] * v[2 * l + 1];
+    return d;
+  };
+  auto add_JT = [&](Eigen::VectorXd& v, std::size_t i, double y) {  // v += J_i^T y
+    const auto [k, l] = at[i];
+    const auto& nn = rows[i].n;
+    v[2 * k] -= y * nn[0], v[2 * k + 1] -= y * nn[1];
+    if (l >= 0) v[2 * l] += y * nn[0], v[2 * l + 1] += y * nn[1];
+  };
+  // H = I + sum_i D_i J_i^T J_i, its pattern fixed: analysed once, factorised each step.
+  std::vector<Eigen::Triplet<double>> t;
+  t.reserve(std::size_t(n) + 16 * m);
+  auto assemble = [&](const std::vector<double>& D, Eigen::SparseMatrix<double>& H) {
+    t.clear();
+    for (int j = 0; j < n; ++j) t.emplace_back(j, j, 1.0);
+    for (std::size_t i = 0; i < m; ++i) {
+      const auto [k, l] = at[i];
+      const auto& nn = rows[i].n;
+      for (int a = 0; a < 2; ++a)
+        for (int b = 0; b < 2; ++b) {
+          const double w = D[i] * nn[std::size_t(a)] * nn[std::size_t(b)];
+          t.emplace_back(2 * k + a, 2 * k + b, w);
+          if (l < 0) continue;
+          t.emplace_back(2 * l + a, 2 * l + b, w);
+          t.emplace_back(2 * k + a, 2 * l + b, -w);
+          t.emplace_back(2 * l + a, 2 * k + b, -w);
+        }
+    }
+    H.setFromTriplets(t.begin(), t.end());
+  };
+
+  double scale = 0;
+  for (int j = 0; j < n; ++j) scale = std::max(scale, std::abs(x0[j]));
+  for (const auto& r : rows) scale = std::max(scale, std::abs(r.a));
+  if (!(scale > 0)) scale = 1;
+  // Start from u0, every slack and multiplier well inside.
+  x = x0;
+  std::vector<double> s(m), lam(m), D(m), rp(m), w(m), ds(m), dl(m), ds_aff(m), dl_aff(m);
+  for (std::size_t i = 0; i < m; ++i)
+    s[i] = std::max(J(x, i) + rows[i].a, 0.0) + scale, lam[i] = scale;
+  Eigen::SparseMatrix<double> H(n, n);
+  Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt;
+  Eigen::VectorXd rd(n), rhs(n), r1(n), dx(n), dx_aff(n);
+  for (int it = 0; it < 100; ++it) {
+    // Residuals: r_d = u - u0 - J^T lambda, r_p = J u + a - s; the duality measure mu.
+    rd = x - x0;
+    double mu = 0, rp_max = 0;
+    for (std::size_t i = 0; i < m; ++i) {
+      add_JT(rd, i, -lam[i]);
+      rp[i] = J(x, i) + rows[i].a - s[i];
+      rp_max = std::max(rp_max, std::abs(rp[i]));
+      mu += s[i] * lam[i];
+    }
+    mu /= double(m);
+    // Done when the rows hold (J u + a = s + r_p >= -|r_p|) and the duality measure is
+    // 1e-12 of the scale squared: the objective is then within m mu of its least, 1e-11
+    // to 5e-11 of itself on the seed's 30 % case. A hundredfold further, the D of rows at
+    // their bound pass 1e14 and the factorisation fails.
+    if (rp_max <= 0.1 * tol && rd.lpNorm<Eigen::Infinity>() <= 1e-9 * scale &&
+        mu <= 1e-12 * scale * scale)
+      break;
+    if (it == 99) return false;
+    for (std::size_t i = 0; i < m; ++i) D[i] = lam[i] / s[i];
+    assemble(D, H);
+    if (it == 0) ldlt.analyzePattern(H);
+    ldlt.factorize(H);
+    if (ldlt.info() != Eigen::Success) return false;
+    // One Newton step for a complementarity target w (s_i lambda_i -> s_i lambda_i + w_i):
+    // (I + J^T D J) du = -r_d + J^T (w / s - D r_p), then dlambda and ds.
+    auto newton = [&](const std::vector<double>& target, Eigen::VectorXd& du,
+                      std::vector<double>& dlam, std::vector<double>& dsl) {
+      rhs = -rd;
+      for (std::size_t i = 0; i < m; ++i) add_JT(rhs, i, target[i] / s[i] - D[i] * rp[i]);
+      du = ldlt.solve(rhs);
+      for (std::size_t i = 0; i < m; ++i) dlam[i] = D[i] * (-rp[i] - J(du, i)) + target[i] / s[i];
+      // H's entries reach 1e12 on rows at their bound, where the identity's 1 keeps only
+      // a few digits: so the first equation, du - J^T dlambda = -r_d, is refined against
+      // its own residual, formed without H (each pass gains the digits the factorisation
+      // has; without it r_d grew back from 1e-12 to 1e-8 of the scale as mu fell).
+      for (int refine = 0; refine < 3; ++refine) {
+        r1 = du + rd;
+        for (std::size_t i = 0; i < m; ++i) add_JT(r1, i, -dlam[i]);
+        if (r1.lpNorm<Eigen::Infinity>() <= 1e-15 * scale) break;
+        const Eigen::VectorXd c = ldlt.solve(-r1);
+        du += c;
+        for (std::size_t i = 0; i < m; ++i) dlam[i] -= D[i] * J(c, i);
+      }
+      for (std::size_t i = 0; i < m; ++i) dsl[i] = (target[i] - s[i] * dlam[i]) / lam[i];
+    };
+    auto longest = [&](const std::vector<double>& dsl, const std::vector<double>& dlam) {
+      double alpha = 1;
+      for (std::size_t i = 0; i < m; ++i) {
+        if (dsl[i] < 0) alpha = std::min(alpha, -s[i] / dsl[i]);
+        if (dlam[i] < 0) alpha = std::min(alpha, -lam[i] / dlam[i]);
+      }
+      return alpha;
+    };
+    // Predictor: the affine step (target -s lambda); its progress sets the centring.
+    for (std::size_t i = 0; i < m; ++i) w[i] = -s[i] * lam[i];
+    newton(w, dx_aff, dl_aff, ds_aff);
+    const double a_aff = longest(ds_aff, dl_aff);
+    double mu_aff = 0;
+    for (std::size_t i = 0; i < m; ++i)
+      mu_aff += (s[i] + a_aff * ds_aff[i]) * (lam[i] + a_aff * dl_aff[i]);
+    mu_aff /= double(m);
+    const double sigma = std::pow(mu_aff / mu, 3);
+    // Corrector: centred, with the affine step's second-order term.
+    for (std::size_t i = 0; i < m; ++i) w[i] = sigma * mu - s[i] * lam[i] - ds_aff[i] * dl_aff[i];
+    newton(w, dx, dl, ds);
+    const double alpha = std::min(1.0, 0.995 * longest(ds, dl));
+    x += alpha * dx;
+    for (std::size_t i = 0; i < m; ++i) s[i] += alpha * ds[i], lam[i] += alpha * dl[i];
+  }
+  for (std::size_t j = 0; j < particle.size(); ++j)
+    u[particle[j]] = {x[int(2 * j)], x[int(2 * j + 1)]};
+  return true;
+}
+
 }  // namespace
 
 double project_on_contacts(std::span<const ContactRow> rows, std::span<Vec2> u, double tolerance) {
-  const std::size_t m = rows.size(), N = u.size();
+  const std::size_t m = rows.size();
   if (m == 0) return -std::numeric_limits<double>::infinity();
   const std::vector<Vec2> u0(u.begin(), u.end());
   double scale = 0;
@@ -61,77 +207,25 @@ double project_on_contacts(std::span<const ContactRow> rows, std::span<Vec2> u, 
   auto swept_to_tolerance = [&] { return sweep() <= tol && worst_violation(rows, u) <= tol; };
   for (int s = 0; s < 50; ++s)
     if (swept_to_tolerance()) return worst_violation(rows, u);
-  // Where the Newton steps below fail, the sweeps go on from here: their multipliers are
+  // Where the interior point fails, the sweeps go on from here: their multipliers are
   // never negative and each sweep brings them nearer the optimum.
   const std::vector<double> lambda_swept = lambda;
   const std::vector<Vec2> u_swept(u.begin(), u.end());
   // With no row's allowance negative, u = 0 is feasible: the nearest u is no further
-  // from u0 than u0 is from 0.
+  // from u0 than u0 is from 0 (a check on what round-off may have done).
   bool zero_feasible = true;
   for (const auto& r : rows) zero_feasible = zero_feasible && r.a >= 0;
   double bound = 0;
   for (const auto& x : u0) bound += x[0] * x[0] + x[1] * x[1];
-
-  // Primal-dual active set (Hintermueller, Ito & Kunisch 2002) from the sweeps'
-  // multipliers: the active rows hold with equality, the others carry no multiplier. On
-  // the degenerate programmes of jammed clusters the sets can cycle once feasible, so
-  // the first feasible iterate ends it, unless it is implausibly far (below).
-  std::vector<int> active(m, 0), next_active(m, 0);
-  std::vector<std::vector<std::pair<std::size_t, Vec2>>> at(N);  // active rows per particle
-  for (int it = 0; it < 30; ++it) {
-    for (std::size_t i = 0; i < m; ++i)
-      next_active[i] = lambda[i] - slack(rows[i], u) / row_norm2(rows[i]) > 0;
-    if (it > 0 && next_active == active) break;
-    active = next_active;
-    std::vector<std::size_t> index(m, m), rows_of;
-    for (std::size_t i = 0; i < m; ++i)
-      if (active[i]) index[i] = rows_of.size(), rows_of.push_back(i);
-    const int na = int(rows_of.size());
-    for (auto& a : at) a.clear();
-    for (int a = 0; a < na; ++a) {
-      const ContactRow& r = rows[rows_of[std::size_t(a)]];
-      at[r.k].push_back({std::size_t(a), {-r.n[0], -r.n[1]}});
-      if (r.l != ContactRow::wall) at[r.l].push_back({std::size_t(a), r.n});
-    }
-    // G_AA = J_A J_A^T couples rows that share a particle. A jammed cluster has more
-    // contacts than degrees of freedom, so G_AA is singular: a ridge eps makes it
-    // factorable, and refinement against G_AA itself takes the ridge's error out
-    // (proximal-point steps; the error in G's range shrinks by eps / (sigma + eps) each).
-    constexpr double eps = 1e-9;
-    std::vector<Eigen::Triplet<double>> g;
-    for (const auto& rs : at)
-      for (const auto& [a, ja] : rs)
-        for (const auto& [b, jb] : rs)
-          g.emplace_back(int(a), int(b), ja[0] * jb[0] + ja[1] * jb[1]);
-    Eigen::SparseMatrix<double> G(na, na), ridge(na, na);
-    G.setFromTriplets(g.begin(), g.end());
-    ridge.setIdentity();
-    Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt(G + eps * ridge);
-    if (ldlt.info() != Eigen::Success) break;
-    Eigen::VectorXd rhs(na);
-    for (int a = 0; a < na; ++a) rhs[a] = -slack(rows[rows_of[std::size_t(a)]], u0);
-    Eigen::VectorXd la = ldlt.solve(rhs);
-    for (int refine = 0; refine < 4; ++refine) la += ldlt.solve(rhs - G * la);
-    std::copy(u0.begin(), u0.end(), u.begin());
-    for (std::size_t i = 0; i < m; ++i) {
-      lambda[i] = index[i] < m ? la[int(index[i])] : 0.0;
-      if (lambda[i] != 0) push(rows[i], lambda[i], u);
-    }
+  if (interior_point(rows, u0, u, tol)) {
     const double worst = worst_violation(rows, u);
-    if (worst > tol) continue;
-    // Feasible. On a degenerate set the multipliers are not unique and may pull a little
-    // at the nearest u; but on a set of more rows than the cluster has freedoms, with
-    // allowances that disagree, the ridge makes multipliers of 1e10 either sign, whose
-    // pushes can send a particle off at 1e8 while every row holds (the seed's 10 % case
-    // at 22.9 tau: 1105 speculative rows, f0 of 6.7e7 R / tau). Such a u is further from
-    // u0 than a feasible u = 0 would be.
     double distance = 0;
-    for (std::size_t k = 0; k < N; ++k)
+    for (std::size_t k = 0; k < u.size(); ++k)
       distance += std::pow(u[k][0] - u0[k][0], 2) + std::pow(u[k][1] - u0[k][1], 2);
-    if (!zero_feasible || distance <= bound * (1 + 1e-12)) return worst;
+    if (worst <= tol && (!zero_feasible || distance <= bound * (1 + 1e-12))) return worst;
   }
-  // No Newton step ended it: sweep on from the sweeps' own multipliers (those of the
-  // Newton steps can be far off), as long as it takes.
+  // Round-off kept the interior point from the tolerance: sweep on from the sweeps' own
+  // multipliers, as long as it takes.
   std::copy(u_swept.begin(), u_swept.end(), u.begin());
   lambda = lambda_swept;
   for (int s = 0; s < 100000; ++s)

@@ -9,14 +9,14 @@
 // velocities a_i is the approach speed a contact is allowed; for positions it is the
 // gap above gap_min, and u the displacement.
 //
-// Gauss-Seidel on the multipliers (Hildreth's method) alone converges slowly through
-// long, jammed clusters: 200 sweeps left a 16-particle cluster of the seed's 5 % case
-// approaching, and that run's steps fell to 1e-6 tau. So the sweeps are followed by
-// Newton steps on the active set, where the multipliers solve
-// (J_A J_A^T) lambda_A = -(J_A u0 + a_A) exactly (sparse LDL^T): rows whose multiplier
-// comes out negative leave the set, violated rows join it. Where they do not end in
-// a feasible u (sets of more rows than freedoms whose allowances disagree), the sweeps
-// go on from their own multipliers until the rows hold.
+// Gauss-Seidel on the multipliers (Hildreth's method) solves most programmes in a few
+// sweeps, but converges slowly through long, jammed clusters: 200 sweeps left a
+// 16-particle cluster of the seed's 5 % case approaching. Newton steps on the active set
+// fail there too, since a jammed cluster has more contacts than freedoms and the active
+// rows' J_A J_A^T is singular (multipliers of 1e10 either sign in the seed's 30 % case,
+// then 60 000 sweeps, 3-6 s a projection). So 50 sweeps are followed by a primal-dual
+// interior point method, whose Newton systems (I + J^T D J) stay positive definite
+// however degenerate the rows; the sweeps go on only if round-off stops it short.
 #include <cstddef>
 #include <limits>
 #include <mrfluid/bem/solver.hpp>

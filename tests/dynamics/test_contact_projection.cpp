@@ -49,6 +49,25 @@ void check_feasible(const std::vector<ContactRow>& rows, const std::vector<Vec2>
     if (!touched[k]) CHECK((u[k][0] == u0[k][0] && u[k][1] == u0[k][1]));
 }
 
+// A step's speculative rows on a packing at gap_min 0.04 R: every pair within `reach`,
+// those not touching allowed to approach at (gap - gap_min) / h; the bottom wall's too.
+std::vector<ContactRow> speculative_rows(const bem::Problem& p, double reach, double h) {
+  const double gap_min = 0.04;
+  std::vector<ContactRow> rows;
+  for (const auto& c : bem::close_pairs(p, reach)) {
+    const double dx = p.particles[c.l].x - p.particles[c.k].x;
+    const double dy = p.particles[c.l].y - p.particles[c.k].y;
+    const double d = std::hypot(dx, dy);
+    rows.push_back({.k = c.k,
+                    .l = c.l,
+                    .n = {dx / d, dy / d},
+                    .a = c.gap < 0.045 ? 0.0 : (c.gap - gap_min) / h});
+  }
+  for (std::size_t k = 0; k < p.particles.size(); ++k)
+    if (p.particles[k].y - 1 < 0.05) rows.push_back({.k = k, .n = {0, -1}, .a = 0});
+  return rows;
+}
+
 }  // namespace
 
 TEST_CASE("one approaching pair: each particle loses half the approach") {
@@ -184,19 +203,7 @@ TEST_CASE("speculative rows reaching far across a jammed packing: the nearest ve
   for (const auto& [reach, seed] : {std::pair{6.0, 1}, {8.0, 3}}) {
     CAPTURE(reach);
     const auto p = packing(seed == 3 ? 6 : 10, seed == 3 ? 20 : 10, 0.04);
-    const double gap_min = 0.04, h = 0.4;
-    std::vector<ContactRow> rows;
-    for (const auto& c : bem::close_pairs(p, reach)) {
-      const double dx = p.particles[c.l].x - p.particles[c.k].x;
-      const double dy = p.particles[c.l].y - p.particles[c.k].y;
-      const double d = std::hypot(dx, dy);
-      rows.push_back({.k = c.k,
-                      .l = c.l,
-                      .n = {dx / d, dy / d},
-                      .a = c.gap < 0.045 ? 0.0 : (c.gap - gap_min) / h});
-    }
-    for (std::size_t k = 0; k < p.particles.size(); ++k)
-      if (p.particles[k].y - 1 < 0.05) rows.push_back({.k = k, .n = {0, -1}, .a = 0});
+    const auto rows = speculative_rows(p, reach, 0.4);
     REQUIRE(rows.size() > 8 * p.particles.size());
     std::mt19937 rng{unsigned(seed)};
     std::normal_distribution<double> g(0, 1);
@@ -216,4 +223,65 @@ TEST_CASE("speculative rows reaching far across a jammed packing: the nearest ve
     // are no further from v0 than that.
     CHECK(moved <= from_zero * (1 + 1e-12));
   }
+}
+
+TEST_CASE("a large cluster pulled together: the nearest velocities, as sweeps to the end give") {
+  // Like the seed's 30 % case once its clusters span the box (6653-7414 rows on 1024
+  // particles there): a packing whose velocities pull every particle towards the centre
+  // at tens of R per tau, with a step's speculative rows reaching 3 R. The active rows
+  // then outnumber the freedoms, so the active-set Newton steps met singular sets and
+  // the projection fell back on some 60 000 sweeps (3-6 s).
+  const auto p = packing(12, 16, 0.04);
+  const auto rows = speculative_rows(p, 3, 0.05);
+  REQUIRE(rows.size() > 5 * p.particles.size());
+  double cx = 0, cy = 0;
+  for (const auto& q : p.particles) cx += q.x, cy += q.y;
+  cx /= double(p.particles.size()), cy /= double(p.particles.size());
+  std::mt19937 rng{7};
+  std::normal_distribution<double> g(0, 1);
+  std::vector<Vec2> v0;
+  for (const auto& q : p.particles) {
+    const double d = std::max(1.0, std::hypot(cx - q.x, cy - q.y));
+    v0.push_back({80 * (cx - q.x) / d + 20 * g(rng), 80 * (cy - q.y) / d + 20 * g(rng)});
+  }
+  auto v = v0;
+  const double worst = dynamics::project_on_contacts(rows, v);
+  double scale = 0;
+  for (const auto& x : v0) scale = std::max({scale, std::abs(x[0]), std::abs(x[1])});
+  for (const auto& r : rows) scale = std::max(scale, std::abs(r.a));
+  CHECK(worst <= 1e-12 * scale);
+  for (const auto& r : rows) CHECK(slack(r, v) >= -1e-12 * scale);
+
+  // The reference: Hildreth's sweeps, written out here, run until the rows hold to
+  // 1e-13 of the scale after a sweep that changed no multiplier by more than that.
+  std::vector<Vec2> w = v0;
+  std::vector<double> lambda(rows.size(), 0.0);
+  int sweeps = 0;
+  for (double change = 1; change > 1e-13 * scale && sweeps < 400000; ++sweeps) {
+    change = 0;
+    for (std::size_t i = 0; i < rows.size(); ++i) {
+      const auto& r = rows[i];
+      const double norm2 = r.l == ContactRow::wall ? 1 : 2;
+      const double next = std::max(0.0, lambda[i] - slack(r, w) / norm2);
+      const double dl = next - lambda[i];
+      if (dl == 0) continue;
+      change = std::max(change, std::abs(dl));
+      w[r.k][0] -= dl * r.n[0], w[r.k][1] -= dl * r.n[1];
+      if (r.l != ContactRow::wall) w[r.l][0] += dl * r.n[0], w[r.l][1] += dl * r.n[1];
+      lambda[i] = next;
+    }
+  }
+  MESSAGE(rows.size() << " rows on " << v.size() << " particles; the reference took " << sweeps
+                      << " sweeps");
+  REQUIRE(sweeps < 400000);
+  // Both nearest: the objectives agree to 1e-10 of themselves, the velocities to 1e-6 of
+  // the scale (the objective is flat along the optimum's degenerate directions).
+  double f = 0, f_ref = 0, apart = 0;
+  for (std::size_t k = 0; k < v.size(); ++k) {
+    f += std::pow(v[k][0] - v0[k][0], 2) + std::pow(v[k][1] - v0[k][1], 2);
+    f_ref += std::pow(w[k][0] - v0[k][0], 2) + std::pow(w[k][1] - v0[k][1], 2);
+    apart = std::max({apart, std::abs(v[k][0] - w[k][0]), std::abs(v[k][1] - w[k][1])});
+  }
+  CHECK(std::abs(f - f_ref) <= 1e-10 * f_ref);
+  CHECK(apart <= 1e-6 * scale);
 }
