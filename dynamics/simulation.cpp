@@ -527,9 +527,16 @@ const Observables& Simulation::step() {
     }
     if (!stabilized && o.integrator == Integrator::adaptive) {
       // At its stability limit: the first power iteration starts from the stiff mode.
-      const bool at_limit = h * a.stiffness >= 0.8 * Impl::bs3_limit;
+      // The last two stages show the stiffest mode only in the steps that excite it: in
+      // the seed's 30 % case at 57 tau (rho 160-260 / tau, steps of 0.013-0.02 tau) one
+      // step in three, so that no five in a row ever handed over to RKC2, which went
+      // 2.6 times as far per second there. So while a run of steps at the limit lasts,
+      // its last stiffness counts too.
+      const double seen = h * a.stiffness;
+      const double remembered = m.stiff.stiff_steps > 0 ? h * m.stiff.rho / Impl::rho_margin : 0.0;
+      const bool at_limit = std::max(seen, remembered) >= 0.8 * Impl::bs3_limit;
       m.stiff.stiff_steps = at_limit ? m.stiff.stiff_steps + 1 : 0;
-      if (at_limit)
+      if (seen >= 0.8 * Impl::bs3_limit)
         m.stiff.mode = std::move(a.stiff_direction), m.stiff.rho = Impl::rho_margin * a.stiffness;
     }
     if (stabilized) {
