@@ -164,6 +164,64 @@ std::string value_pm(const json& p) {
   return text;
 }
 
+// Issue 6 asks where the study's time went: per run its work and the engine's stage timers
+// (summary.json's "work", docs/output.md) as shares of its own wall time, and their sums.
+// The solver's timers add up to its total (GMRES, set-up, observables); the contacts are
+// timed apart; the rest is the step's own work, output and waiting for the cores.
+std::string where_the_time_went(const json& runs) {
+  struct Split {
+    double wall = 0, products = 0, gmres = 0, setup = 0, observables = 0, contacts = 0;
+    long accepted = 0, rejected = 0, solves = 0, iterations = 0;
+  };
+  auto split_of = [](const json& run) {
+    Split s;
+    const json& w = run["work"];
+    const json& sec = w["seconds"];
+    s.wall = run["wall_seconds"].get<double>();
+    s.products = sec["matvec"].get<double>(), s.gmres = sec["gmres"].get<double>();
+    s.setup = sec["setup"].get<double>(), s.observables = sec["observables"].get<double>();
+    s.contacts = sec["repulsion_and_projection"].get<double>();
+    s.accepted = run["accepted"].get<long>(), s.rejected = run["rejected"].get<long>();
+    s.solves = w["solves"].get<long>(), s.iterations = w["gmres_iterations"].get<long>();
+    return s;
+  };
+  auto row = [](const std::string& name, const Split& s) {
+    auto share = [&](double x) {
+      if (!(s.wall > 0)) return std::string("–");
+      char text[32];
+      std::snprintf(text, sizeof text, "%.1f %%", 100 * x / s.wall);
+      return std::string(text);
+    };
+    const double rest = s.wall - s.gmres - s.setup - s.observables - s.contacts;
+    std::ostringstream o;
+    o << "| " << name << " | " << format(s.wall) << " | " << s.accepted << " (" << s.rejected
+      << ") | " << s.solves << " | " << s.iterations << " | " << share(s.products) << " | "
+      << share(s.gmres - s.products) << " | " << share(s.setup) << " | " << share(s.observables)
+      << " | " << share(s.contacts) << " | " << share(rest) << " |\n";
+    return o.str();
+  };
+  std::ostringstream md;
+  md << "\n## Where the time went\n\n"
+     << "Each run's wall time (s, all its invocations) and the engine's timers as shares of it "
+        "(docs/output.md, summary.json's `work`). Runs that share the cores each count their own "
+        "wall time.\n\n"
+     << "| run | wall (s) | steps (rejected) | solves | GMRES iterations | GMRES products | GMRES "
+        "other | solver set-up | forces and observables | contacts | rest |\n"
+     << "|---|---|---|---|---|---|---|---|---|---|---|\n";
+  Split all;
+  for (const json& run : runs) {
+    if (!run.contains("work") || !run["work"].is_object()) continue;
+    const Split s = split_of(run);
+    md << row(run["name"].get<std::string>(), s);
+    all.wall += s.wall, all.products += s.products, all.gmres += s.gmres, all.setup += s.setup;
+    all.observables += s.observables, all.contacts += s.contacts;
+    all.accepted += s.accepted, all.rejected += s.rejected, all.solves += s.solves;
+    all.iterations += s.iterations;
+  }
+  md << row("all runs", all);
+  return md.str();
+}
+
 }  // namespace
 
 json study_results(const json& analysis, const std::vector<StudyGroup>& groups, const json& about) {
@@ -302,6 +360,7 @@ std::string study_markdown(const json& r) {
     }
     md << " |\n";
   }
+  md << where_the_time_went(r["runs"]);
   md << "\nFigures: figures/ (`mrfluid plot` of the runs; docs/analysis.md).\n";
   return md.str();
 }

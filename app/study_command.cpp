@@ -398,6 +398,10 @@ int run_study(const StudyArgs& args) {
         nlohmann::json::parse(read_text(fs::path(run["dir"].get<std::string>()) / "summary.json"));
     run["mu_eff_final"] = summary["final"]["mu_eff"];  // what the gap_min study reports
     run["wall_seconds"] = summary["wall_seconds"];     // of the whole run, all invocations
+    // Where that time went (study.md's last table): the engine's own timers, summed over
+    // the invocations as the wall time is.
+    run["work"] = summary["work"];
+    run["accepted"] = summary["accepted"], run["rejected"] = summary["rejected"];
   }
   const nlohmann::json about = {{"mrfluid_version", MRFLUID_VERSION},
                                 {"study", plan.source},

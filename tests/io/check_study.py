@@ -113,8 +113,18 @@ def check_study_outputs(out, plan):
     for text in ("| case | φ | N | fits | A | t1 (s) | C | μ_eff at t_end | seed A | seed t1 (s) "
                  "| seed C |",
                  "| 0.95 |", "| 1.1 |", "--quick", "not the seed's experiment",
-                 "| seed-30-s2 |", "## t1 = A φ^(−n) without the offset: a line in log–log"):
+                 "| seed-30-s2 |", "## t1 = A φ^(−n) without the offset: a line in log–log",
+                 "## Where the time went", "| all runs |"):
         assert text in md, text
+    # Where the time went: every run's timers as shares of its wall time, read from its
+    # summary.json, the shares (rest included) summing to 100 %.
+    for r in j["runs"]:
+        summary = load(os.path.join(out, r["name"], "summary.json"))
+        assert r["work"] == summary["work"] and r["accepted"] == summary["accepted"]
+        line = next(l for l in md.splitlines() if l.startswith("| " + r["name"] + " |")
+                    and "%" in l)
+        shares = [float(c.strip().rstrip("%")) for c in line.split("|")[6:-1]]
+        assert len(shares) == 6 and abs(sum(shares) - 100) < 0.5, line
     return j
 
 
