@@ -1,3 +1,4 @@
+#include <Eigen/OrderingMethods>
 #include <Eigen/Sparse>
 #include <algorithm>
 #include <cmath>
@@ -42,16 +43,34 @@ double worst_violation(std::span<const ContactRow> rows, std::span<const Vec2> u
 bool interior_point(std::span<const ContactRow> rows, std::span<const Vec2> u0, std::span<Vec2> u,
                     double tol) {
   const std::size_t m = rows.size();
-  // Unknowns: the touched particles, 2 each, in order of first appearance.
+  // Unknowns: the touched particles, 2 each, numbered in the fill-reducing order of the
+  // particles' contact graph, so that the factorisation needs no permutation of its own.
   std::vector<int> var(u0.size(), -1);
   std::vector<std::size_t> particle;
-  auto index_of = [&](std::size_t k) {
-    if (var[k] < 0) var[k] = int(particle.size()), particle.push_back(k);
-    return var[k];
-  };
+  for (const auto& r : rows)
+    for (const std::size_t k : {r.k, r.l})
+      if (k != ContactRow::wall && var[k] < 0) var[k] = int(particle.size()), particle.push_back(k);
+  {
+    const int np = int(particle.size());
+    std::vector<Eigen::Triplet<double>> edges;
+    edges.reserve(std::size_t(np) + 2 * m);
+    for (int j = 0; j < np; ++j) edges.emplace_back(j, j, 1.0);
+    for (const auto& r : rows)
+      if (r.l != ContactRow::wall)
+        edges.emplace_back(var[r.k], var[r.l], 1.0), edges.emplace_back(var[r.l], var[r.k], 1.0);
+    Eigen::SparseMatrix<double> graph(np, np);
+    graph.setFromTriplets(edges.begin(), edges.end());
+    Eigen::PermutationMatrix<Eigen::Dynamic, Eigen::Dynamic, int> order;
+    Eigen::AMDOrdering<int>()(graph, order);  // order.indices()[new] = old
+    std::vector<std::size_t> by_order(particle.size());
+    for (int j = 0; j < np; ++j)
+      by_order[std::size_t(j)] = particle[std::size_t(order.indices()[j])];
+    particle = std::move(by_order);
+    for (int j = 0; j < np; ++j) var[particle[std::size_t(j)]] = j;
+  }
   std::vector<std::array<int, 2>> at(m);  // the row's unknowns (k, l; -1 for a wall)
   for (std::size_t i = 0; i < m; ++i)
-    at[i] = {index_of(rows[i].k), rows[i].l == ContactRow::wall ? -1 : index_of(rows[i].l)};
+    at[i] = {var[rows[i].k], rows[i].l == ContactRow::wall ? -1 : var[rows[i].l]};
   const int n = 2 * int(particle.size());
   Eigen::VectorXd x0(n), x(n);
   for (std::size_t j = 0; j < particle.size(); ++j)
@@ -69,26 +88,70 @@ bool interior_point(std::span<const ContactRow> rows, std::span<const Vec2> u0, 
     v[2 * k] -= y * nn[0], v[2 * k + 1] -= y * nn[1];
     if (l >= 0) v[2 * l] += y * nn[0], v[2 * l + 1] += y * nn[1];
   };
-  // H = I + sum_i D_i J_i^T J_i, its pattern fixed: analysed once, factorised each step.
-  std::vector<Eigen::Triplet<double>> t;
-  t.reserve(std::size_t(n) + 16 * m);
-  auto assemble = [&](const std::vector<double>& D, Eigen::SparseMatrix<double>& H) {
-    t.clear();
-    for (int j = 0; j < n; ++j) t.emplace_back(j, j, 1.0);
-    for (std::size_t i = 0; i < m; ++i) {
-      const auto [k, l] = at[i];
-      const auto& nn = rows[i].n;
-      for (int a = 0; a < 2; ++a)
-        for (int b = 0; b < 2; ++b) {
-          const double w = D[i] * nn[std::size_t(a)] * nn[std::size_t(b)];
-          t.emplace_back(2 * k + a, 2 * k + b, w);
-          if (l < 0) continue;
-          t.emplace_back(2 * l + a, 2 * l + b, w);
-          t.emplace_back(2 * k + a, 2 * l + b, -w);
-          t.emplace_back(2 * l + a, 2 * k + b, -w);
-        }
-    }
+  // H = I + sum_i D_i J_i^T J_i, its upper triangle. The pattern is fixed: built and
+  // analysed once, then each Newton step writes its values into the same slots (building
+  // it from triplets every step was a fifth of the method's time on the seed's 30 % case).
+  // Row i adds D_i n_a n_b at (2k + a, 2k + b) and (2l + a, 2l + b), and -D_i n_a n_b at
+  // (2k + a, 2l + b); slots[i] holds where, in the order of `entries` below.
+  Eigen::SparseMatrix<double> H(n, n);
+  std::vector<std::array<int, 10>> slots(m);
+  std::vector<int> diagonal(static_cast<std::size_t>(n));
+  struct Entry {
+    int a, b;     // components of n
+    bool k_side;  // the (k, k) block, else (l, l)
+    bool cross;   // the (k, l) block
+  };
+  static constexpr std::array<Entry, 10> entries{{{0, 0, true, false},
+                                                  {0, 1, true, false},
+                                                  {1, 1, true, false},
+                                                  {0, 0, false, false},
+                                                  {0, 1, false, false},
+                                                  {1, 1, false, false},
+                                                  {0, 0, false, true},
+                                                  {0, 1, false, true},
+                                                  {1, 0, false, true},
+                                                  {1, 1, false, true}}};
+  auto position = [&](std::size_t i, const Entry& e) -> std::array<int, 2> {
+    const auto [k, l] = at[i];
+    const int r = e.cross ? 2 * k + e.a : 2 * (e.k_side ? k : l) + e.a;
+    const int c = e.cross ? 2 * l + e.b : 2 * (e.k_side ? k : l) + e.b;
+    return {std::min(r, c), std::max(r, c)};
+  };
+  auto used = [&](std::size_t i, const Entry& e) { return e.k_side || at[i][1] >= 0; };
+  {
+    std::vector<Eigen::Triplet<double>> t;
+    t.reserve(std::size_t(n) + 10 * m);
+    for (int j = 0; j < n; ++j) t.emplace_back(j, j, 0.0);
+    for (std::size_t i = 0; i < m; ++i)
+      for (const Entry& e : entries)
+        if (used(i, e)) t.emplace_back(position(i, e)[0], position(i, e)[1], 0.0);
     H.setFromTriplets(t.begin(), t.end());
+    H.makeCompressed();
+    auto slot_of = [&](int r, int c) {  // column-major: rows r of column c, sorted
+      const int* begin = H.innerIndexPtr() + H.outerIndexPtr()[c];
+      const int* end = H.innerIndexPtr() + H.outerIndexPtr()[c + 1];
+      return int(std::lower_bound(begin, end, r) - H.innerIndexPtr());
+    };
+    for (int j = 0; j < n; ++j) diagonal[std::size_t(j)] = slot_of(j, j);
+    for (std::size_t i = 0; i < m; ++i)
+      for (std::size_t q = 0; q < entries.size(); ++q)
+        slots[i][q] = used(i, entries[q])
+                          ? slot_of(position(i, entries[q])[0], position(i, entries[q])[1])
+                          : -1;
+  }
+  auto assemble = [&](const std::vector<double>& D) {
+    double* value = H.valuePtr();
+    std::fill(value, value + H.nonZeros(), 0.0);
+    for (const int d : diagonal) value[d] = 1.0;
+    for (std::size_t i = 0; i < m; ++i) {
+      const auto& nn = rows[i].n;
+      for (std::size_t q = 0; q < entries.size(); ++q) {
+        if (slots[i][q] < 0) continue;
+        const Entry& e = entries[q];
+        const double w = D[i] * nn[std::size_t(e.a)] * nn[std::size_t(e.b)];
+        value[slots[i][q]] += e.cross ? -w : w;
+      }
+    }
   };
 
   double scale = 0;
@@ -100,8 +163,8 @@ bool interior_point(std::span<const ContactRow> rows, std::span<const Vec2> u0, 
   std::vector<double> s(m), lam(m), D(m), rp(m), w(m), ds(m), dl(m), ds_aff(m), dl_aff(m);
   for (std::size_t i = 0; i < m; ++i)
     s[i] = std::max(J(x, i) + rows[i].a, 0.0) + scale, lam[i] = scale;
-  Eigen::SparseMatrix<double> H(n, n);
-  Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt;
+  Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>, Eigen::Upper, Eigen::NaturalOrdering<int>>
+      ldlt;
   Eigen::VectorXd rd(n), rhs(n), r1(n), dx(n), dx_aff(n);
   for (int it = 0; it < 100; ++it) {
     // Residuals: r_d = u - u0 - J^T lambda, r_p = J u + a - s; the duality measure mu.
@@ -123,7 +186,7 @@ bool interior_point(std::span<const ContactRow> rows, std::span<const Vec2> u0, 
       break;
     if (it == 99) return false;
     for (std::size_t i = 0; i < m; ++i) D[i] = lam[i] / s[i];
-    assemble(D, H);
+    assemble(D);
     if (it == 0) ldlt.analyzePattern(H);
     ldlt.factorize(H);
     if (ldlt.info() != Eigen::Success) return false;
