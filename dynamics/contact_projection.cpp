@@ -201,11 +201,13 @@ bool interior_point(std::span<const ContactRow> rows, std::span<const Vec2> u0, 
       // H's entries reach 1e12 on rows at their bound, where the identity's 1 keeps only
       // a few digits: so the first equation, du - J^T dlambda = -r_d, is refined against
       // its own residual, formed without H (each pass gains the digits the factorisation
-      // has; without it r_d grew back from 1e-12 to 1e-8 of the scale as mu fell).
+      // has; without it r_d grew back from 1e-12 to 1e-8 of the scale as mu fell), until
+      // that residual is 1e-12 of the scale, a thousandth of what the stopping test asks
+      // of r_d (down to 1e-15, most steps took all three passes for nothing).
       for (int refine = 0; refine < 3; ++refine) {
         r1 = du + rd;
         for (std::size_t i = 0; i < m; ++i) add_JT(r1, i, -dlam[i]);
-        if (r1.lpNorm<Eigen::Infinity>() <= 1e-15 * scale) break;
+        if (r1.lpNorm<Eigen::Infinity>() <= 1e-12 * scale) break;
         const Eigen::VectorXd c = ldlt.solve(-r1);
         du += c;
         for (std::size_t i = 0; i < m; ++i) dlam[i] -= D[i] * J(c, i);
