@@ -1,9 +1,10 @@
 #!/usr/bin/env python3
 """A run's wall time by stretch of simulated time, from its observables.csv.
 
-    python3 perf/phases.py RUN_DIR [EDGE ...]
+    python3 perf/phases.py RUN_DIR [--tau SECONDS] [EDGE ...]
 
-EDGEs are in tau (summary.json's units.tau_seconds; in reduced runs t is in tau already),
+EDGEs are in tau (summary.json's units.tau_seconds, or --tau for a run still going, which
+has no summary.json yet; in reduced runs t is in tau already),
 default 0 1 10 40 62 142. Per stretch: accepted steps, rejected steps, median dt and the
 wall seconds its steps took (the wall_seconds column, which counts all invocations of a
 resumed run). The 30 % case's table in perf/RESULTS.md ("The 30 % case's late phase")
@@ -19,11 +20,14 @@ import sys
 def main():
     if len(sys.argv) < 2:
         sys.exit(__doc__)
-    run = sys.argv[1]
-    edges = [float(e) for e in sys.argv[2:]] or [0, 1, 10, 40, 62, 142]
-    with open(os.path.join(run, "summary.json")) as f:
-        units = json.load(f)["units"]
-    tau = units.get("tau_seconds") or 1.0  # null in reduced runs: t is in tau
+    run, args = sys.argv[1], sys.argv[2:]
+    tau = None
+    if args[:1] == ["--tau"]:
+        tau, args = float(args[1]), args[2:]
+    edges = [float(e) for e in args] or [0, 1, 10, 40, 62, 142]
+    if tau is None:
+        with open(os.path.join(run, "summary.json")) as f:
+            tau = json.load(f)["units"].get("tau_seconds") or 1.0  # null in reduced runs
     with open(os.path.join(run, "observables.csv")) as f:
         rows = list(csv.DictReader(f))
     t = [float(r["t"]) / tau for r in rows]
