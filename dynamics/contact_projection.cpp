@@ -41,7 +41,7 @@ double worst_violation(std::span<const ContactRow> rows, std::span<const Vec2> u
 // contacts than freedoms) and its multipliers are not unique. Only particles some row
 // touches are unknowns. False if it did not converge; u then holds no answer.
 bool interior_point(std::span<const ContactRow> rows, std::span<const Vec2> u0, std::span<Vec2> u,
-                    double tol) {
+                    double tol, int& newton_steps) {
   const std::size_t m = rows.size();
   // Unknowns: the touched particles, 2 each, numbered in the fill-reducing order of the
   // particles' contact graph, so that the factorisation needs no permutation of its own.
@@ -185,6 +185,7 @@ bool interior_point(std::span<const ContactRow> rows, std::span<const Vec2> u0, 
         mu <= 1e-12 * scale * scale)
       break;
     if (it == 99) return false;
+    ++newton_steps;
     for (std::size_t i = 0; i < m; ++i) D[i] = lam[i] / s[i];
     assemble(D);
     if (it == 0) ldlt.analyzePattern(H);
@@ -245,7 +246,11 @@ bool interior_point(std::span<const ContactRow> rows, std::span<const Vec2> u0, 
 
 }  // namespace
 
-double project_on_contacts(std::span<const ContactRow> rows, std::span<Vec2> u, double tolerance) {
+double project_on_contacts(std::span<const ContactRow> rows, std::span<Vec2> u, double tolerance,
+                           ProjectionStats* stats) {
+  ProjectionStats local;
+  ProjectionStats& st = stats ? *stats : local;
+  st = {};
   const std::size_t m = rows.size();
   if (m == 0) return -std::numeric_limits<double>::infinity();
   const std::vector<Vec2> u0(u.begin(), u.end());
@@ -258,6 +263,7 @@ double project_on_contacts(std::span<const ContactRow> rows, std::span<Vec2> u, 
   // makes it hold given the others, never negative (a contact pushes, it does not pull).
   std::vector<double> lambda(m, 0.0);
   auto sweep = [&] {
+    ++st.sweeps;
     double worst = 0;
     for (std::size_t i = 0; i < m; ++i) {
       const double s = slack(rows[i], u);
@@ -282,12 +288,15 @@ double project_on_contacts(std::span<const ContactRow> rows, std::span<Vec2> u, 
   for (const auto& r : rows) zero_feasible = zero_feasible && r.a >= 0;
   double bound = 0;
   for (const auto& x : u0) bound += x[0] * x[0] + x[1] * x[1];
-  if (interior_point(rows, u0, u, tol)) {
+  if (interior_point(rows, u0, u, tol, st.newton_steps)) {
     const double worst = worst_violation(rows, u);
     double distance = 0;
     for (std::size_t k = 0; k < u.size(); ++k)
       distance += std::pow(u[k][0] - u0[k][0], 2) + std::pow(u[k][1] - u0[k][1], 2);
-    if (worst <= tol && (!zero_feasible || distance <= bound * (1 + 1e-12))) return worst;
+    if (worst <= tol && (!zero_feasible || distance <= bound * (1 + 1e-12))) {
+      st.interior_point = true;
+      return worst;
+    }
   }
   // Round-off kept the interior point from the tolerance: sweep on from the sweeps' own
   // multipliers, as long as it takes.

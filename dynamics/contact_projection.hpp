@@ -31,6 +31,15 @@ struct ContactRow {
   double a = 0;                 ///< allowed approach (speed, or distance)
 };
 
+/// How a programme was solved, for tests and profiles: Gauss-Seidel sweeps (those before
+/// the interior point and any after it), the interior point's Newton steps, and whether its
+/// answer was the one returned.
+struct ProjectionStats {
+  int sweeps = 0;
+  int newton_steps = 0;
+  bool interior_point = false;  ///< the interior point's answer was returned
+};
+
 /// Replaces u by the solution of the programme above, u0 being u on entry, every row
 /// holding to within `tolerance` (0: 1e-12 of the largest |u0| or |a|). On the degenerate
 /// programmes of jammed clusters it may stop at a feasible u a little off the nearest.
@@ -38,6 +47,6 @@ struct ContactRow {
 /// tolerance, the rows admit no solution to round-off (the caller rejects what it was
 /// for).
 double project_on_contacts(std::span<const ContactRow> rows, std::span<bem::Vec2> u,
-                           double tolerance = 0);
+                           double tolerance = 0, ProjectionStats* stats = nullptr);
 
 }  // namespace mrf::dynamics

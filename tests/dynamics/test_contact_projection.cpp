@@ -245,12 +245,21 @@ TEST_CASE("a large cluster pulled together: the nearest velocities, as sweeps to
     v0.push_back({80 * (cx - q.x) / d + 20 * g(rng), 80 * (cy - q.y) / d + 20 * g(rng)});
   }
   auto v = v0;
-  const double worst = dynamics::project_on_contacts(rows, v);
+  dynamics::ProjectionStats stats;
+  const double worst = dynamics::project_on_contacts(rows, v, 0, &stats);
   double scale = 0;
   for (const auto& x : v0) scale = std::max({scale, std::abs(x[0]), std::abs(x[1])});
   for (const auto& r : rows) scale = std::max(scale, std::abs(r.a));
   CHECK(worst <= 1e-12 * scale);
   for (const auto& r : rows) CHECK(slack(r, v) >= -1e-12 * scale);
+  // The answer is the interior point's own, in the 50 sweeps before it and some tens of
+  // Newton steps (11-22 on the 30 % case's programmes), not the fallback sweeps', which
+  // would also pass the checks below, slowly.
+  MESSAGE("interior point: " << stats.newton_steps << " Newton steps after " << stats.sweeps
+                             << " sweeps");
+  CHECK(stats.interior_point);
+  CHECK(stats.sweeps == 50);
+  CHECK(stats.newton_steps <= 40);
 
   // The reference: Hildreth's sweeps, written out here, run until the rows hold to
   // 1e-13 of the scale after a sweep that changed no multiplier by more than that.
