@@ -31,6 +31,11 @@ void each_counter(W& w, F&& f) {
   f("preconditioner_blocks.reused", w.clusters_reused);
   f("fmm_plans.moved", w.fmm_plans_moved);
   f("fmm_plans.lists_kept", w.fmm_lists_kept);
+  f("contact_projections.projections", w.contacts.projections);
+  f("contact_projections.sweeps", w.contacts.sweeps);
+  f("contact_projections.interior_point", w.contacts.interior_point);
+  f("contact_projections.newton_steps", w.contacts.newton_steps);
+  f("contact_projections.fallbacks", w.contacts.fallbacks);
 }
 
 }  // namespace

@@ -33,6 +33,12 @@ nlohmann::json work_json(const dynamics::Simulation::Work& w) {
         {"overshoot", w.rejected_overshoot}}},
       {"preconditioner_blocks", {{"factored", w.clusters_factored}, {"reused", w.clusters_reused}}},
       {"fmm_plans", {{"moved", w.fmm_plans_moved}, {"lists_kept", w.fmm_lists_kept}}},
+      {"contact_projections",
+       {{"projections", w.contacts.projections},
+        {"sweeps", w.contacts.sweeps},
+        {"interior_point", w.contacts.interior_point},
+        {"newton_steps", w.contacts.newton_steps},
+        {"fallbacks", w.contacts.fallbacks}}},
       {"stiffness_solves", w.stiffness_solves},
       {"steps_stabilized", w.steps_stabilized},
       {"seconds", seconds}};

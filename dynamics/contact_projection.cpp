@@ -300,6 +300,7 @@ double project_on_contacts(std::span<const ContactRow> rows, std::span<Vec2> u, 
   }
   // Round-off kept the interior point from the tolerance: sweep on from the sweeps' own
   // multipliers, as long as it takes.
+  st.fallback = true;
   std::copy(u_swept.begin(), u_swept.end(), u.begin());
   lambda = lambda_swept;
   for (int s = 0; s < 100000; ++s)

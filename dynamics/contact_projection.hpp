@@ -38,6 +38,17 @@ struct ProjectionStats {
   int sweeps = 0;
   int newton_steps = 0;
   bool interior_point = false;  ///< the interior point's answer was returned
+  bool fallback = false;        ///< it stopped short, and the sweeps went on
+};
+
+/// ProjectionStats summed over the projections of a run (Simulation::Work, summary.json's
+/// work.contact_projections): what the contacts cost when a profile shows them.
+struct ProjectionTally {
+  long projections = 0, sweeps = 0, interior_point = 0, newton_steps = 0, fallbacks = 0;
+  void add(const ProjectionStats& s) {
+    ++projections, sweeps += s.sweeps, newton_steps += s.newton_steps;
+    interior_point += s.interior_point, fallbacks += s.fallback;
+  }
 };
 
 /// Replaces u by the solution of the programme above, u0 being u on entry, every row

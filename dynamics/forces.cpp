@@ -110,7 +110,8 @@ Contacts step_contacts(const bem::Problem& p, double gap_min, double contact, do
   return find_contacts(p, gap_min, contact, h, drift);
 }
 
-void project_velocities(const bem::Problem& p, const Contacts& c, std::span<Vec2> v) {
+void project_velocities(const bem::Problem& p, const Contacts& c, std::span<Vec2> v,
+                        ProjectionTally* tally) {
   if (c.pairs.empty() && c.walls.empty()) return;
   std::vector<ContactRow> rows;
   rows.reserve(c.pairs.size() + c.walls.size());
@@ -125,10 +126,12 @@ void project_velocities(const bem::Problem& p, const Contacts& c, std::span<Vec2
     const complex n = walls(p, p.particles[k])[side].n;
     rows.push_back({.k = k, .n = {n.real(), n.imag()}, .a = c.wall_allow[i]});
   }
-  project_on_contacts(rows, v);
+  ProjectionStats stats;
+  project_on_contacts(rows, v, 0, &stats);
+  if (tally) tally->add(stats);
 }
 
-double project_positions(bem::Problem& p, double gap_min) {
+double project_positions(bem::Problem& p, double gap_min, ProjectionTally* tally) {
   const std::size_t M = p.particles.size();
   // The target sits a little above gap_min, so that the new positions' round-off
   // (1e-14 at x ~ 100 R) cannot leave a gap below it.
@@ -160,7 +163,9 @@ double project_positions(bem::Problem& p, double gap_min) {
           rows.push_back({.k = k, .n = {w[i].n.real(), w[i].n.imag()}, .a = w[i].gap - target});
     }
     std::vector<Vec2> u(M, {0, 0});
-    project_on_contacts(rows, u, slack);
+    ProjectionStats stats;
+    project_on_contacts(rows, u, slack, &stats);
+    if (tally) tally->add(stats);
     for (std::size_t k = 0; k < M; ++k) {
       p.particles[k].x += u[k][0], p.particles[k].y += u[k][1];
       total[k][0] += u[k][0], total[k][1] += u[k][1];

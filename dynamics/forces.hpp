@@ -3,6 +3,7 @@
 // arrays of positions (reduced units: lengths R, forces mu0 H0^2 R).
 #include <mrfluid/bem/problem.hpp>
 #include <mrfluid/bem/solver.hpp>
+#include <mrfluid/dynamics/contact_projection.hpp>
 #include <span>
 #include <vector>
 
@@ -49,13 +50,15 @@ Contacts step_contacts(const bem::Problem& p, double gap_min, double contact, do
 
 /// Hard-sphere rule on velocities: the nearest velocities (contact_projection.hpp) at
 /// which no contact closes in faster than it may, so particles in contact slide but do not
-/// close in (SPEC §4.3). Normals are taken at p.
-void project_velocities(const bem::Problem& p, const Contacts& contacts, std::span<Vec2> velocity);
+/// close in (SPEC §4.3). Normals are taken at p. The projection's work is added to `tally`
+/// if given.
+void project_velocities(const bem::Problem& p, const Contacts& contacts, std::span<Vec2> velocity,
+                        ProjectionTally* tally = nullptr);
 
 /// Hard-sphere rule on positions: the nearest displacement (contact_projection.hpp) that
 /// puts every gap at gap_min or above, a few rounds for the gaps' curvature; returns the
 /// largest displacement of a particle. The caller checks min_gap() afterwards.
-double project_positions(bem::Problem& p, double gap_min);
+double project_positions(bem::Problem& p, double gap_min, ProjectionTally* tally = nullptr);
 
 /// Clusters of particles whose gaps are below `bond`: id per particle, and per-bond
 /// orientation cos^2 against the field (y) averaged (0 if there are no bonds).

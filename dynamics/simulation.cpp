@@ -159,7 +159,7 @@ struct Simulation::Impl {
     e.v = e.solve.forces;
     e.U_rep = add_repulsion(p, rep, e.v);
     e.v_raw = e.v;
-    project_velocities(p, contacts, e.v);
+    project_velocities(p, contacts, e.v, &work.contacts);
     work.repulsion_and_projection += std::chrono::duration<double>(clock_type::now() - t0).count();
     e.ok = true;
     return e;
@@ -200,7 +200,7 @@ struct Simulation::Impl {
                       double c) const {
     if (min_gap(next) < opt.gap_min) {
       double push = 0;
-      timed([&] { push = project_positions(next, opt.gap_min); });
+      timed([&] { push = project_positions(next, opt.gap_min, &work.contacts); });
       // A projection that has not converged (a large cluster pressed together: the
       // seed's 30 % case left a gap of 0.0378 R at gap_min 0.04 R) does not count.
       if (push > std::max(opt.tolerance, 0.5 * opt.gap_min) ||
@@ -472,7 +472,7 @@ Simulation::Simulation(const bem::Problem& initial, bem::SolverOptions solver,
   m.rep = {options.repulsion_A, options.repulsion_beta};
   // Start admissible: push particles closer than gap_min apart (a random placement or a
   // file may put them anywhere above contact).
-  project_positions(m.problem, options.gap_min);
+  project_positions(m.problem, options.gap_min, &m.work.contacts);
   m.contacts = find_contacts(m.problem, options.gap_min, m.contact(), 0, {});
   m.current = m.evaluate(m.problem, {}, true);
   if (!m.current.ok) throw std::invalid_argument("initial configuration is not admissible");
@@ -506,7 +506,7 @@ const Observables& Simulation::step() {
         // particles in the 30 % case at 1.68 tau, and its projection minutes to factor.)
         m.contacts = step_contacts(m.problem, o.gap_min, m.contact(), step_length, m.current.v_raw);
         k1 = m.current.v_raw;
-        project_velocities(m.problem, m.contacts, k1);
+        project_velocities(m.problem, m.contacts, k1, &m.work.contacts);
       });
     };
     contacts_for(h);

@@ -11,6 +11,7 @@
 #include <memory>
 #include <mrfluid/bem/problem.hpp>
 #include <mrfluid/bem/solver.hpp>
+#include <mrfluid/dynamics/contact_projection.hpp>
 #include <span>
 #include <vector>
 
@@ -133,6 +134,8 @@ class Simulation {
     /// Solves that moved the FMM plan of the step's start (its tree) to their nodes instead
     /// of building one, and of those the ones whose interaction lists still stood.
     long fmm_plans_moved = 0, fmm_lists_kept = 0;
+    /// The contact projections: velocities at every stage, positions at a step's end.
+    ProjectionTally contacts;
   };
   const Work& work() const;
 

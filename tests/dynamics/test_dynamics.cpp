@@ -95,6 +95,17 @@ TEST_CASE("random configurations: no gap below gap_min, no collapsing steps") {
     CAPTURE(seed);
     CHECK(min_dt > 3e-5);  // the floor stated in docs/dynamics.md
     CHECK((s.observables().step == 10 || s.done()));
+    // The contact projections' tally: one a stage with contacts, the sweeps counted, no
+    // programme left to the fallback sweeps.
+    const auto& c = s.work().contacts;
+    MESSAGE("contact projections ", c.projections, " (interior point ", c.interior_point,
+            ", Newton steps ", c.newton_steps, "), sweeps ", c.sweeps, "; solves ",
+            s.work().solves);
+    CHECK(c.projections > 0);
+    CHECK(c.sweeps >= c.projections);
+    CHECK(c.interior_point <= c.projections);
+    CHECK(c.newton_steps >= c.interior_point);
+    CHECK(c.fallbacks == 0);
   }
 }
 
