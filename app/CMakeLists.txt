@@ -6,7 +6,7 @@ find_package(nlohmann_json REQUIRED)
 add_executable(mrfluid_cli main.cpp case_options.cpp solve_command.cpp solve_report.cpp
                run_command.cpp output_dir.cpp observables_csv.cpp trajectory.cpp progress.cpp
                run_summary.cpp run_analysis.cpp analyze_command.cpp plot_command.cpp
-               run_checkpoint.cpp run_loop.cpp study.cpp study_command.cpp)
+               run_checkpoint.cpp run_loop.cpp stop_request.cpp study.cpp study_command.cpp)
 set_target_properties(mrfluid_cli PROPERTIES OUTPUT_NAME mrfluid)
 target_compile_definitions(mrfluid_cli PRIVATE MRFLUID_VERSION="${PROJECT_VERSION}")
 # mrfluid plot runs mrfluid_plot.py: installed in share/mrfluid, else from the source tree,

@@ -16,6 +16,7 @@
 #include "output_dir.hpp"
 #include "progress.hpp"
 #include "run_loop.hpp"
+#include "stop_request.hpp"
 
 namespace mrf::app {
 
@@ -43,6 +44,12 @@ int simulate_logged(PreparedRun& run) {
              {.step = [&](const dynamics::Observables& o) { progress.update(o); },
               .finish = [&](const dynamics::Observables& o) { progress.finish(o); }});
     return 0;
+  } catch (const RunStopped& stopped) {
+    // Not an error: the run can go on from where it stopped. The shell's convention for
+    // a process ended by a signal, 128 + its number, tells a script it did not finish.
+    log.end_status();
+    log.log().info("mrfluid run --resume {} continues it", run.dir.string());
+    return 128 + stopped.signal();
   } catch (const std::exception& e) {
     // main() reports it on stderr; the log file must say why the run stopped too.
     log.end_status();
@@ -63,6 +70,7 @@ int run_new(const RunArgs& args) {
   }
   if (args.out.empty()) throw io::ConfigError("mrfluid run: --out DIR is required (or --check)");
   const int threads = args.case_options.threads;
+  install_stop_handlers();  // a signal during the set-up stops the run at its first step
   auto run = prepare_new_run(c, args.out, args.force, std::make_shared<engine::Scheduler>(threads),
                              threads);
   return simulate_logged(*run);
@@ -80,6 +88,7 @@ int run_resume(const RunArgs& args) {
     return 0;
   }
   const int threads = args.case_options.threads;
+  install_stop_handlers();
   auto run = prepare_resumed_run(std::move(saved), dir,
                                  std::make_shared<engine::Scheduler>(threads), threads);
   return simulate_logged(*run);

@@ -16,6 +16,7 @@
 #include "output_dir.hpp"
 #include "progress.hpp"
 #include "run_summary.hpp"
+#include "stop_request.hpp"
 #include "trajectory.hpp"
 
 namespace mrf::app {
@@ -215,28 +216,42 @@ dynamics::Observables simulate(PreparedRun& run, spdlog::logger& log, const RunH
   // (engine/serial_worker.hpp), while the next step is solved. A write that fails stops
   // the run at its next step, with what was written before it intact.
   engine::SerialWorker output;
-  sim.run([&](const dynamics::Simulation& s, const dynamics::Observables& raw) {
-    const dynamics::Observables o = whole_run(raw);
-    // The last state always; before the checkpoint that follows, so that no frame can
-    // come after the checkpoint of the end.
-    std::optional<Frame> frame;
-    if (o.step % c.output.every == 0 || s.done()) frame = frame_of(c, s), ++frames;
-    const double since = std::chrono::duration<double>(Clock::now() - checkpoint_time).count();
-    std::optional<io::Checkpoint> checkpoint;
-    if (o.step - checkpoint_step >= c.output.checkpoint_every_steps ||
-        since >= c.output.checkpoint_seconds)
-      checkpoint = checkpoint_of_now();
-    output.post([&, o, frame = std::move(frame), checkpoint = std::move(checkpoint)] {
-      csv.append(o);
-      if (box) trajectory.append_observable("mu_eff", o.step, o.t * time, o.mu_eff);
-      if (frame)
-        append_frame(trajectory, *frame);  // flushes the observable too
-      else
-        trajectory.flush();  // every step on disk: a crash keeps all but the step it hit
-      if (checkpoint) write_checkpoint(*checkpoint);
+  // A stop asked for by a signal (stop_request.hpp) takes this step's checkpoint and ends
+  // the run once its outputs are written.
+  try {
+    sim.run([&](const dynamics::Simulation& s, const dynamics::Observables& raw) {
+      const dynamics::Observables o = whole_run(raw);
+      // The last state always; before the checkpoint that follows, so that no frame can
+      // come after the checkpoint of the end.
+      std::optional<Frame> frame;
+      if (o.step % c.output.every == 0 || s.done()) frame = frame_of(c, s), ++frames;
+      const double since = std::chrono::duration<double>(Clock::now() - checkpoint_time).count();
+      std::optional<io::Checkpoint> checkpoint;
+      const bool stop = stop_requested() != 0 && !s.done();
+      if (stop || o.step - checkpoint_step >= c.output.checkpoint_every_steps ||
+          since >= c.output.checkpoint_seconds)
+        checkpoint = checkpoint_of_now();
+      output.post([&, o, frame = std::move(frame), checkpoint = std::move(checkpoint)] {
+        csv.append(o);
+        if (box) trajectory.append_observable("mu_eff", o.step, o.t * time, o.mu_eff);
+        if (frame)
+          append_frame(trajectory, *frame);  // flushes the observable too
+        else
+          trajectory.flush();  // every step on disk: a crash keeps all but the step it hit
+        if (checkpoint) write_checkpoint(*checkpoint);
+      });
+      hooks.step(o);
+      if (stop) throw RunStopped(stop_requested(), o.step, "stopped");
     });
-    hooks.step(o);
-  });
+  } catch (const RunStopped& stopped) {
+    output.drain();  // the checkpoint of the step it stopped at is on disk
+    trajectory.close();
+    const std::string what = fmt::format(
+        "stopped by {} at step {}, t = {:.6g} {}, with a checkpoint of that step",
+        signal_name(stopped.signal()), stopped.step(), sim.observables().t * time, names.time);
+    log.warn("{}", what);
+    throw RunStopped(stopped.signal(), stopped.step(), what);
+  }
   output.drain();
   const dynamics::Observables last = whole_run(sim.observables());
   if (trajectory.last_frame_step() != last.step) append_frame(trajectory, c, sim), ++frames;

@@ -31,6 +31,7 @@
 #include "progress.hpp"
 #include "run_analysis.hpp"
 #include "run_loop.hpp"
+#include "stop_request.hpp"
 #include "study.hpp"
 
 namespace mrf::app {
@@ -66,6 +67,7 @@ struct StudyRun {
   std::atomic<bool> finished{false};
   std::string error;  // why it failed; empty if it did not
   bool config_error = false;
+  bool stopped = false;  // by a signal, with a checkpoint (stop_request.hpp)
   dynamics::Observables last;
 };
 
@@ -193,6 +195,9 @@ void execute(StudyRun& r, const std::shared_ptr<engine::Scheduler>& scheduler, i
       last_line = Clock::now();
     };
     r.last = simulate(*run, *log, hooks);
+  } catch (const RunStopped& e) {
+    r.stopped = true;
+    r.error = e.what();
   } catch (const std::exception& e) {
     r.error = e.what();
     r.config_error = dynamic_cast<const io::ConfigError*>(&e) != nullptr;
@@ -228,6 +233,7 @@ std::string combined_line(const std::vector<std::unique_ptr<StudyRun>>& runs, do
 // The runs to do, all at once: one thread each, their parallel work on one scheduler.
 // Returns when every run has ended; reports progress in `log`.
 void run_all(std::vector<std::unique_ptr<StudyRun>>& runs, int threads, io::CommandLog& log) {
+  install_stop_handlers();
   const auto scheduler = std::make_shared<engine::Scheduler>(threads);
   std::mutex mutex;
   std::condition_variable changed;
@@ -261,7 +267,9 @@ void run_all(std::vector<std::unique_ptr<StudyRun>>& runs, int threads, io::Comm
       }
       if (reported[i]) continue;
       reported[i] = true;
-      if (r.error.empty())
+      if (r.stopped)
+        log.log().warn("{}: {}", r.name, r.error);
+      else if (r.error.empty())
         log.log().info("{} done: t = {:.4g} {}, {} steps ({} rejected), mu_eff = {:.6g}, {}",
                        r.name, r.last.t * io::time_unit(r.c), io::unit_names(r.c).time, r.last.step,
                        r.last.rejected, r.last.mu_eff, human_duration(r.last.wall_seconds));
@@ -367,6 +375,17 @@ int run_study(const StudyArgs& args) {
                  held ? ", " + std::to_string(held) + " held back (--only)" : std::string());
   const Clock::time_point start = Clock::now();
   run_all(runs, args.threads, log);
+  if (const int signal = stop_requested()) {
+    // Every run still going stopped at a step with its checkpoint: the same command
+    // continues them. No tables: the study is not over.
+    long stopped = 0;
+    for (const auto& r : runs) stopped += r->stopped;
+    log.log().warn(
+        "mrfluid study stopped by {}: {} runs stopped with a checkpoint each; the same "
+        "command continues them",
+        signal_name(signal), stopped);
+    return 128 + signal;
+  }
   std::string failures;
   bool config_only = true;
   for (const auto& r : runs)

@@ -33,13 +33,14 @@ foreach(mode run force check si)
 endforeach()
 
 # Checkpoints and mrfluid run --resume (issue 5): the checkpoint file's round trip, then
-# check_resume.py end to end: a SIGKILL at a random moment and --resume against an
-# uninterrupted run, the refusals of --resume, output.dimension = 3, and trajectory.xmf,
+# check_resume.py end to end: a SIGKILL at a random moment, a SIGTERM and a SIGINT, and
+# --resume against an uninterrupted run, the refusals of --resume, output.dimension = 3,
+# and trajectory.xmf,
 # read by ParaView's pvpython (Debian python3-paraview) where it is installed.
 mrfluid_test(test_io_checkpoint test_checkpoint.cpp)
 target_link_libraries(test_io_checkpoint PRIVATE hdf5::hdf5)
 set(check_resume ${h5py_python} ${CMAKE_CURRENT_SOURCE_DIR}/check_resume.py)
-foreach(mode kill errors dim3)
+foreach(mode kill stop errors dim3)
   add_test(NAME app_resume_${mode} COMMAND ${check_resume} ${mode} ${mrfluid}
                                            ${data}/tiny_run.toml)
 endforeach()

@@ -13,6 +13,11 @@ switch (ctest runs one mode per test; see CMakeLists.txt).
                                          frames and final positions as an uninterrupted
                                          run, the initial frame once; CASE should take
                                          tenths of a second a step (the seed's 10 % case)
+  check_resume.py stop MRFLUID CASE      SIGTERM, then SIGINT, mid-run: each time the run stops at
+                                         its next step with a checkpoint of it (exit 143, 130),
+                                         so nothing is lost: the checkpoint's step is the last
+                                         row of observables.csv; --resume ends with the
+                                         uninterrupted run's steps and positions, exactly
   check_resume.py errors MRFLUID CASE    --resume of no directory, of one without a
                                          checkpoint, with a changed config.toml or with a
                                          case file exits 2 with a clear message and changes
@@ -196,6 +201,66 @@ def check_kill_before_first_step(exe, case):
         assert np.array_equal(positions, ref_positions)
 
 
+def stop_with(exe, args, out, sig, rows=4):
+    """Starts `mrfluid run ARGS`, sends `sig` once observables.csv has `rows` rows; returns
+    its exit code and stderr, or None if the run finished before the signal could come."""
+    p = subprocess.Popen([exe, "run", *args], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+                         text=True)
+    deadline = time.monotonic() + 300
+    csv_file = os.path.join(out, "observables.csv")
+    while p.poll() is None and time.monotonic() < deadline and \
+            (not os.path.exists(csv_file) or accepted_rows(out) < rows):
+        time.sleep(0.01)
+    if p.poll() is not None:
+        p.communicate()
+        return None
+    p.send_signal(sig)
+    _, err = p.communicate(timeout=300)
+    return p.returncode, err
+
+
+def checkpoint_step(out):
+    with h5py.File(os.path.join(out, "checkpoint.h5"), "r") as h5:
+        return int(h5.attrs["step"])
+
+
+def check_stop(exe, case):
+    # Checkpoints far apart, so that only the stop's own checkpoint can hold the last step.
+    sets = [*FAST, *SETS[:4], "--set", "output.checkpoint_every_steps=1000"]
+    with tempfile.TemporaryDirectory() as tmp:
+        reference, out = os.path.join(tmp, "reference"), os.path.join(tmp, "stopped")
+        mrfluid(exe, case, "--out", reference, *sets)
+        ref_steps, ref_positions, _ = steps_and_positions(reference)
+        result = stop_with(exe, [case, "--out", out, *sets], out, signal.SIGTERM)
+        assert result is not None, "the run ended before the signal"
+        code, err = result
+        assert code == 128 + signal.SIGTERM, (code, err)
+        assert "stopped by SIGTERM at step" in err and "--resume" in err, err
+        assert not os.path.exists(os.path.join(out, "summary.json"))
+        rows = accepted_rows(out)
+        assert rows >= 4 and checkpoint_step(out) == rows, (rows, checkpoint_step(out))
+        check_readable(out)
+        with open(os.path.join(out, "mrfluid.log")) as f:
+            assert "stopped by SIGTERM" in f.read()
+
+        # Again, with Ctrl-C's signal, from the resumed run.
+        before = rows
+        result = stop_with(exe, ["--resume", out, "--threads", "2"], out, signal.SIGINT,
+                           rows=before + 3)
+        if result is not None:  # else the continued run finished the job itself
+            code, err = result
+            assert code == 128 + signal.SIGINT, (code, err)
+            assert "stopped by SIGINT" in err, err
+            rows = accepted_rows(out)
+            assert rows > before and checkpoint_step(out) == rows, (rows, checkpoint_step(out))
+            p = mrfluid(exe, "--resume", out, "--threads", "2")
+            assert "continuing from step " + str(rows) in p.stderr, p.stderr
+        steps, positions, _ = steps_and_positions(out)
+        assert steps == ref_steps, (steps, ref_steps)
+        assert np.array_equal(positions, ref_positions)
+        assert [int(r["step"]) for r in csv_rows(out)] == list(range(1, len(csv_rows(reference)) + 1))
+
+
 def listing(out):
     return {name: os.path.getmtime(os.path.join(out, name)) for name in os.listdir(out)}
 
@@ -325,6 +390,7 @@ if __name__ == "__main__":
     mode, exe, case = sys.argv[1:4]
     extra = sys.argv[4:]
     {"kill": check_kill, "kill0": check_kill_before_first_step, "errors": check_errors,
+     "stop": check_stop,
      "dim3": check_dim3,
      "xdmf": check_xdmf}[mode](exe, case, *extra)
     print(f"{mode}: ok")

@@ -17,6 +17,7 @@ Needs h5py (python3-h5py).
 import json
 import os
 import shutil
+import signal
 import subprocess
 import sys
 import tempfile
@@ -128,21 +129,55 @@ def check_study_outputs(out, plan):
     return j
 
 
+def most_rows(out):
+    most = 0
+    for d in (os.listdir(out) if os.path.isdir(out) else []):
+        csv = os.path.join(out, d, "observables.csv")
+        if os.path.exists(csv):
+            with open(csv) as f:
+                most = max(most, f.read().count("\n") - 1)
+    return most
+
+
 def kill_early(exe, args, out):
     """Starts the study and SIGKILLs it once some run has a few rows of observables."""
-    def rows():
-        most = 0
-        for d in (os.listdir(out) if os.path.isdir(out) else []):
-            csv = os.path.join(out, d, "observables.csv")
-            if os.path.exists(csv):
-                with open(csv) as f:
-                    most = max(most, f.read().count("\n") - 1)
-        return most
-
-    assert kill_when([exe, "study", *args], lambda: rows() >= 6), \
+    assert kill_when([exe, "study", *args], lambda: most_rows(out) >= 6), \
         "the study ended before it could be killed"
     done = [d for d in os.listdir(out) if os.path.exists(os.path.join(out, d, "summary.json"))]
     assert len(done) < 6, "every run had finished: nothing was cut short"
+
+
+def stop_early(exe, args, out):
+    """Continues the study and sends SIGTERM once some run has three rows more: it exits
+    143, every run not finished stopped at a step with a checkpoint of that step (the last
+    row of its observables.csv), and no tables were written."""
+    start = most_rows(out)
+    tables = os.path.getmtime(os.path.join(out, "study.json")) \
+        if os.path.exists(os.path.join(out, "study.json")) else None
+    p = subprocess.Popen([exe, "study", *args], stdout=subprocess.DEVNULL,
+                         stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 300
+    while p.poll() is None and time.monotonic() < deadline and most_rows(out) < start + 3:
+        time.sleep(0.01)
+    assert p.poll() is None, "the study ended before it could be stopped"
+    p.send_signal(signal.SIGTERM)
+    _, err = p.communicate(timeout=300)
+    assert p.returncode == 128 + signal.SIGTERM, (p.returncode, err)
+    assert "stopped by SIGTERM" in err and "the same command continues them" in err, err
+    stopped = 0
+    for d in sorted(os.listdir(out)):
+        run = os.path.join(out, d)
+        if not os.path.isdir(run) or os.path.exists(os.path.join(run, "summary.json")):
+            continue
+        with open(os.path.join(run, "observables.csv")) as f:
+            rows = f.read().count("\n") - 1
+        with h5py.File(os.path.join(run, "checkpoint.h5"), "r") as h5:
+            assert int(h5.attrs["step"]) == rows, (d, int(h5.attrs["step"]), rows)
+        stopped += 1
+    assert stopped > 0, "every run had finished: nothing was stopped"
+    now = os.path.getmtime(os.path.join(out, "study.json")) \
+        if os.path.exists(os.path.join(out, "study.json")) else None
+    assert now == tables, "a stopped study wrote its tables"
 
 
 def check_run(exe, study_file):
@@ -191,6 +226,7 @@ def check_run(exe, study_file):
         b = os.path.join(tmp, "b")
         args = [study_file, "--quick", "--out", b, "--threads", "1", "--no-figures"]
         kill_early(exe, args, b)
+        stop_early(exe, args, b)
         p, _ = study(exe, *args)
         assert "continuing from its checkpoint" in p.stderr, p.stderr
         check_study_outputs(b, plan)
