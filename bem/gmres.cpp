@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <mrfluid/bem/gmres.hpp>
+#include <utility>
 
 namespace mrf::bem {
 
@@ -69,6 +70,31 @@ void orthogonalise(const std::vector<std::vector<double>>& V, int k, std::span<d
   }
 }
 
+// The Krylov vectors and work vectors of a solve, kept per thread for the next one: a
+// time step makes thousands of solves of the same size, and fresh vectors cost a
+// zero-fill and the page faults of newly mapped memory on every Krylov vector (4-5 % of
+// a solve). A solve takes the spare set and hands it back when done, so one started on
+// the same thread meanwhile (a nested task of another run) finds none and allocates its
+// own. Old contents are harmless: every vector is written before it is read.
+struct Workspace {
+  std::vector<std::vector<double>> V;
+  std::vector<double> H, z, w;
+};
+
+Workspace& spare_workspace() {
+  thread_local Workspace spare;
+  return spare;
+}
+
+// n-vector from the spare set where it has one, without clearing what it held.
+void take_vector(std::vector<std::vector<double>>& spare, std::vector<double>& v, std::size_t n) {
+  if (!spare.empty()) {
+    v = std::move(spare.back());
+    spare.pop_back();
+  }
+  v.resize(n);
+}
+
 }  // namespace
 
 GmresResult gmres(const LinearMap& A, const LinearMap& precondition, std::span<const double> b,
@@ -89,8 +115,17 @@ GmresResult gmres(const RelaxedMap& A, const LinearMap& precondition, std::span<
     return result;
   }
   // Krylov vectors grow on demand: most solves stop long before the restart length.
-  std::vector<std::vector<double>> V(1, std::vector<double>(n));
-  std::vector<double> H((m + 1) * m), cs(m), sn(m), g(m + 1), z(n), w(n);
+  Workspace ws = std::exchange(spare_workspace(), {});
+  std::vector<std::vector<double>> spare = std::move(ws.V), V(1);
+  auto next_vector = [&] {
+    V.emplace_back();
+    take_vector(spare, V.back(), n);
+  };
+  take_vector(spare, V[0], n);
+  ws.z.resize(n);
+  ws.w.resize(n);
+  std::vector<double>&H = ws.H, &z = ws.z, &w = ws.w;
+  std::vector<double> cs(m), sn(m), g(m + 1);
   auto h = [&](int i, int j) -> double& { return H[std::size_t(j) * (m + 1) + i]; };
   auto apply_M = [&](std::span<const double> in, std::span<double> out) {
     if (precondition)
@@ -119,7 +154,8 @@ GmresResult gmres(const RelaxedMap& A, const LinearMap& precondition, std::span<
     g[0] = beta;
     int k = 0;
     for (; k < m && result.iterations < options.max_iterations; ++k) {
-      if (V.size() < std::size_t(k) + 2) V.emplace_back(n);
+      if (V.size() < std::size_t(k) + 2) next_vector();
+      if (H.size() < std::size_t(k + 1) * (m + 1)) H.resize(std::size_t(k + 1) * (m + 1));
       apply_M(V[k], z);
       // |g[k]| is the residual before this product (gmres.hpp).
       const double slack =
@@ -172,6 +208,9 @@ GmresResult gmres(const RelaxedMap& A, const LinearMap& precondition, std::span<
   }
   result.residual = beta / bnorm;
   result.converged = result.residual <= options.tolerance;
+  for (auto& v : V) spare.push_back(std::move(v));
+  ws.V = std::move(spare);
+  spare_workspace() = std::move(ws);
   return result;
 }
 

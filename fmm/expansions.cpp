@@ -39,23 +39,62 @@ ExpansionTables::ExpansionTables(int order)
 
 // Lemma 2.1: a_0 = sum c_j; a_k = sum [ -c_j (w_j - c)^k / k + d_j (w_j - c)^(k-1) ].
 // In scaled form with rho = (w - c)/s: â_k = sum [ -c rho^k / k + (d/s) rho^(k-1) ].
-void p2m(const ExpansionTables& t, const SourceBlock& src, double cx, double cy, double s,
-         std::span<complex> a) {
-  const int p = t.p;
-  const bool charges = !src.charge.empty(), dipoles = !src.dipole_x.empty();
+// The sources of a batch advance their powers of rho side by side, so that the loop over
+// them vectorises and each â_k is a sum across the batch (one source at a time, the
+// recurrence in k was 10 % of a solve, scalar).
+namespace {
+template <bool charges, bool dipoles>
+MRF_KERNEL_CLONES void p2m_batched(int p, const SourceBlock& src, double cx, double cy, double s,
+                                   std::span<complex> a) {
+  constexpr std::size_t batch = 64;
+  alignas(64) double rr[batch], ri[batch], pr[batch], pi[batch], q[batch], dr[batch], di[batch];
   const double inv_s = 1.0 / s;
-  for (std::size_t j = 0; j < src.x.size(); ++j) {
-    const complex rho((src.x[j] - cx) * inv_s, (src.y[j] - cy) * inv_s);
-    const double q = charges ? src.charge[j] : 0.0;
-    const complex d = dipoles ? complex(src.dipole_x[j], src.dipole_y[j]) * inv_s : complex(0);
-    a[0] += q;
-    complex pw = 1.0;  // rho^(k-1)
+  for (std::size_t first = 0; first < src.x.size(); first += batch) {
+    const std::size_t n = std::min(batch, src.x.size() - first);
+    double a0 = 0;
+    for (std::size_t j = 0; j < n; ++j) {
+      rr[j] = (src.x[first + j] - cx) * inv_s;
+      ri[j] = (src.y[first + j] - cy) * inv_s;
+      pr[j] = 1.0;  // rho^(k-1)
+      pi[j] = 0.0;
+      q[j] = charges ? src.charge[first + j] : 0.0;
+      dr[j] = dipoles ? src.dipole_x[first + j] * inv_s : 0.0;
+      di[j] = dipoles ? src.dipole_y[first + j] * inv_s : 0.0;
+      a0 += q[j];
+    }
+    a[0] += a0;
     for (int k = 1; k < p; ++k) {
-      a[k] += d * pw;
-      pw *= rho;
-      a[k] -= (q / k) * pw;
+      const double inv_k = 1.0 / k;
+      double sr = 0, si = 0;
+      for (std::size_t j = 0; j < n; ++j) {
+        if constexpr (dipoles) {
+          sr += dr[j] * pr[j] - di[j] * pi[j];
+          si += dr[j] * pi[j] + di[j] * pr[j];
+        }
+        const double nr = pr[j] * rr[j] - pi[j] * ri[j];
+        const double ni = pr[j] * ri[j] + pi[j] * rr[j];
+        pr[j] = nr;
+        pi[j] = ni;
+        if constexpr (charges) {
+          sr -= q[j] * inv_k * nr;
+          si -= q[j] * inv_k * ni;
+        }
+      }
+      a[k] += complex(sr, si);
     }
   }
+}
+}  // namespace
+
+void p2m(const ExpansionTables& t, const SourceBlock& src, double cx, double cy, double s,
+         std::span<complex> a) {
+  const bool charges = !src.charge.empty(), dipoles = !src.dipole_x.empty();
+  if (charges && dipoles)
+    p2m_batched<true, true>(t.p, src, cx, cy, s, a);
+  else if (charges)
+    p2m_batched<true, false>(t.p, src, cx, cy, s, a);
+  else if (dipoles)
+    p2m_batched<false, true>(t.p, src, cx, cy, s, a);
 }
 
 // Lemma 2.2 with z0 = c_child - c_parent:
@@ -217,23 +256,44 @@ void l2l(const ExpansionTables& t, std::span<const complex> b, complex cp, doubl
   }
 }
 
-// F(z) = sum b̂_l rho^l, F'(z) = (1/s) sum l b̂_l rho^(l-1), rho = (z - c)/s (Horner).
-void l2p(const ExpansionTables& t, std::span<const complex> b, double cx, double cy, double s,
-         std::span<const double> tx, std::span<const double> ty, std::span<double> pot,
-         std::span<double> gx, std::span<double> gy) {
+// F(z) = sum b̂_l rho^l, F'(z) = (1/s) sum l b̂_l rho^(l-1), rho = (z - c)/s (Horner),
+// a batch of targets through each Horner step together so that the loop vectorises.
+MRF_KERNEL_CLONES void l2p(const ExpansionTables& t, std::span<const complex> b, double cx,
+                           double cy, double s, std::span<const double> tx,
+                           std::span<const double> ty, std::span<double> pot, std::span<double> gx,
+                           std::span<double> gy) {
+  constexpr std::size_t batch = 64;
+  alignas(64) double rr[batch], ri[batch], fr[batch], fi[batch], dr[batch], di[batch];
   const int p = t.p;
   const double inv_s = 1.0 / s;
-  for (std::size_t i = 0; i < tx.size(); ++i) {
-    const complex rho((tx[i] - cx) * inv_s, (ty[i] - cy) * inv_s);
-    complex F = b[p - 1], dF = 0;
-    for (int l = p - 2; l >= 0; --l) {
-      dF = dF * rho + F;
-      F = F * rho + b[l];
+  for (std::size_t first = 0; first < tx.size(); first += batch) {
+    const std::size_t n = std::min(batch, tx.size() - first);
+    for (std::size_t i = 0; i < n; ++i) {
+      rr[i] = (tx[first + i] - cx) * inv_s;
+      ri[i] = (ty[first + i] - cy) * inv_s;
+      fr[i] = b[p - 1].real();
+      fi[i] = b[p - 1].imag();
+      dr[i] = 0.0;
+      di[i] = 0.0;
     }
-    dF *= inv_s;
-    pot[i] += F.real();
-    gx[i] += dF.real();
-    gy[i] -= dF.imag();
+    for (int l = p - 2; l >= 0; --l) {
+      const double br = b[l].real(), bi = b[l].imag();
+      for (std::size_t i = 0; i < n; ++i) {
+        const double ndr = dr[i] * rr[i] - di[i] * ri[i] + fr[i];
+        const double ndi = dr[i] * ri[i] + di[i] * rr[i] + fi[i];
+        const double nfr = fr[i] * rr[i] - fi[i] * ri[i] + br;
+        const double nfi = fr[i] * ri[i] + fi[i] * rr[i] + bi;
+        dr[i] = ndr;
+        di[i] = ndi;
+        fr[i] = nfr;
+        fi[i] = nfi;
+      }
+    }
+    for (std::size_t i = 0; i < n; ++i) {
+      pot[first + i] += fr[i];
+      gx[first + i] += dr[i] * inv_s;
+      gy[first + i] -= di[i] * inv_s;
+    }
   }
 }
 

@@ -92,40 +92,52 @@ TEST_CASE("expansions: P2M-M2M-M2L-L2L-L2P converges geometrically in the order"
   // Sources in a child cell of a source parent, targets in a child of a target parent.
   const double h = 0.5;  // parent half-size; child half-size h/2
   const complex cps(0, 0), ccs(h / 2, -h / 2), cpt(4, 1), cct(4 - h / 2, 1 + h / 2);
-  Cloud s = disk(200, ccs.real(), ccs.imag(), h / 2, 3);
-  Cloud t = disk(100, cct.real(), cct.imag(), h / 2, 4);
-  std::vector<double> ur(100);
-  std::vector<complex> gr(100);
-  direct_sum({s.x, s.y}, {s.q, s.d}, {t.x, t.y}, ur, gr);
-  double prev = 1e300, gprev = 1e300;
-  for (int p : {6, 12, 18, 24, 30}) {
-    CAPTURE(p);
-    ExpansionTables T(p);
-    std::vector<complex> a(p), A(p), B(p), b(p);
-    p2m(T, {s.x, s.y, s.q, s.dx, s.dy}, ccs.real(), ccs.imag(), h / 2, a);
-    m2m(T, a, ccs, h / 2, cps, h, A);
-    m2l(T, A, cps, h, cpt, h, B);
-    l2l(T, B, cpt, h, cct, h / 2, b);
-    std::vector<double> u(100, 0), gx(100, 0), gy(100, 0);
-    l2p(T, b, cct.real(), cct.imag(), h / 2, t.x, t.y, u, gx, gy);
-    double err = 0, gerr = 0, gmax = 0;
-    for (std::size_t i = 0; i < 100; ++i) {
-      err = std::max(err, std::abs(u[i] - ur[i]));
-      gerr = std::max(gerr, std::abs(complex(gx[i], gy[i]) - gr[i]));
-      gmax = std::max(gmax, std::abs(gr[i]));
+  // 200 sources and 100 targets: the kernels' batches of 64 end in a partial one.
+  // P2M takes sources with charges, dipoles or both (missing kinds as empty spans).
+  for (int kind : {0, 1, 2}) {
+    const bool charges = kind != 1, dipoles = kind != 0;
+    CAPTURE(kind);
+    Cloud s = disk(200, ccs.real(), ccs.imag(), h / 2, 3);
+    Cloud t = disk(100, cct.real(), cct.imag(), h / 2, 4);
+    if (!charges) std::fill(s.q.begin(), s.q.end(), 0.0);
+    if (!dipoles) std::fill(s.d.begin(), s.d.end(), complex(0));
+    const SourceBlock src{s.x, s.y,
+                          charges ? std::span<const double>(s.q) : std::span<const double>{},
+                          dipoles ? std::span<const double>(s.dx) : std::span<const double>{},
+                          dipoles ? std::span<const double>(s.dy) : std::span<const double>{}};
+    std::vector<double> ur(100);
+    std::vector<complex> gr(100);
+    direct_sum({s.x, s.y}, {s.q, s.d}, {t.x, t.y}, ur, gr);
+    double prev = 1e300, gprev = 1e300;
+    for (int p : {6, 12, 18, 24, 30}) {
+      CAPTURE(p);
+      ExpansionTables T(p);
+      std::vector<complex> a(p), A(p), B(p), b(p);
+      p2m(T, src, ccs.real(), ccs.imag(), h / 2, a);
+      m2m(T, a, ccs, h / 2, cps, h, A);
+      m2l(T, A, cps, h, cpt, h, B);
+      l2l(T, B, cpt, h, cct, h / 2, b);
+      std::vector<double> u(100, 0), gx(100, 0), gy(100, 0);
+      l2p(T, b, cct.real(), cct.imag(), h / 2, t.x, t.y, u, gx, gy);
+      double err = 0, gerr = 0, gmax = 0;
+      for (std::size_t i = 0; i < 100; ++i) {
+        err = std::max(err, std::abs(u[i] - ur[i]));
+        gerr = std::max(gerr, std::abs(complex(gx[i], gy[i]) - gr[i]));
+        gmax = std::max(gmax, std::abs(gr[i]));
+      }
+      err /= max_abs(ur);
+      gerr /= gmax;
+      MESSAGE("p = " << p << ": potential error " << err << ", gradient error " << gerr);
+      // Convergence ratio r_S / (d - r_T) = 0.71 / 3.41 ~ 0.21: six more terms gain about
+      // 0.21^6 ~ 1e-4; ask for a factor 50 per step until round-off (1e-14).
+      // The gradient series converges at the same rate, one power behind.
+      CHECK(err <= std::max(prev * 2e-2, 1e-14));
+      CHECK(gerr <= std::max(gprev * 2e-2, 1e-14));
+      prev = err;
+      gprev = gerr;
     }
-    err /= max_abs(ur);
-    gerr /= gmax;
-    MESSAGE("p = " << p << ": potential error " << err << ", gradient error " << gerr);
-    // Convergence ratio r_S / (d - r_T) = 0.71 / 3.41 ~ 0.21: six more terms gain about
-    // 0.21^6 ~ 1e-4; ask for a factor 50 per step until round-off (1e-14).
-    // The gradient series converges at the same rate, one power behind.
-    CHECK(err <= std::max(prev * 2e-2, 1e-14));
-    CHECK(gerr <= std::max(gprev * 2e-2, 1e-14));
-    prev = err;
-    gprev = gerr;
+    CHECK(prev < 1e-14);
   }
-  CHECK(prev < 1e-14);
 }
 
 TEST_CASE("m2l_gather equals the sum of single m2l translations") {
