@@ -4,6 +4,7 @@
 #include <doctest/doctest.h>
 
 #include <cmath>
+#include <limits>
 #include <mrfluid/fmm/expansions.hpp>
 #include <mrfluid/fmm/p2p.hpp>
 #include <random>
@@ -94,6 +95,10 @@ TEST_CASE("expansions: P2M-M2M-M2L-L2L-L2P converges geometrically in the order"
   const complex cps(0, 0), ccs(h / 2, -h / 2), cpt(4, 1), cct(4 - h / 2, 1 + h / 2);
   // 200 sources and 100 targets: the kernels' batches of 64 end in a partial one.
   // P2M takes sources with charges, dipoles or both (missing kinds as empty spans).
+  // Round-off of the 200-term sums, relative to their largest value: 200 ulp of 1 (4.4e-14).
+  // The order of those sums, and so the error at p = 24-30 (3e-15 to 1.1e-14 measured),
+  // depends on the build: batched across SIMD lanes or not, sanitizers or not.
+  const double round_off = 200 * std::numeric_limits<double>::epsilon();
   for (int kind : {0, 1, 2}) {
     const bool charges = kind != 1, dipoles = kind != 0;
     CAPTURE(kind);
@@ -129,14 +134,14 @@ TEST_CASE("expansions: P2M-M2M-M2L-L2L-L2P converges geometrically in the order"
       gerr /= gmax;
       MESSAGE("p = " << p << ": potential error " << err << ", gradient error " << gerr);
       // Convergence ratio r_S / (d - r_T) = 0.71 / 3.41 ~ 0.21: six more terms gain about
-      // 0.21^6 ~ 1e-4; ask for a factor 50 per step until round-off (1e-14).
-      // The gradient series converges at the same rate, one power behind.
-      CHECK(err <= std::max(prev * 2e-2, 1e-14));
-      CHECK(gerr <= std::max(gprev * 2e-2, 1e-14));
+      // 0.21^6 ~ 1e-4; ask for a factor 50 per step until round-off. The gradient series
+      // converges at the same rate, one power behind.
+      CHECK(err <= std::max(prev * 2e-2, round_off));
+      CHECK(gerr <= std::max(gprev * 2e-2, round_off));
       prev = err;
       gprev = gerr;
     }
-    CHECK(prev < 1e-14);
+    CHECK(prev < round_off);
   }
 }
 
