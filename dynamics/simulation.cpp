@@ -64,21 +64,23 @@ double stage_stiffness(const std::vector<Vec2>& f_a, const std::vector<Vec2>& f_
   return dy > 0 ? std::sqrt(df / dy) : 0;
 }
 
-// A step's error estimate over the particles (DynamicsOptions::error_norm), from each
-// particle's displacement error e_k (R).
+// A step's error estimate over the particles (DynamicsOptions::error_norm and error_cap),
+// from each particle's displacement error e_k (R).
 class ErrorEstimate {
  public:
-  explicit ErrorEstimate(ErrorNorm norm) : norm_(norm) {}
+  ErrorEstimate(ErrorNorm norm, double cap) : norm_(norm), cap_(cap) {}
   void add(double ex, double ey) {
     largest_ = std::max(largest_, std::hypot(ex, ey));
     squares_ += ex * ex + ey * ey, ++count_;
   }
   double value() const {
-    return norm_ == ErrorNorm::max || count_ == 0 ? largest_ : std::sqrt(squares_ / double(count_));
+    if (norm_ == ErrorNorm::max || count_ == 0) return largest_;
+    return std::max(std::sqrt(squares_ / double(count_)), largest_ / cap_);
   }
 
  private:
   ErrorNorm norm_;
+  double cap_;
   double largest_ = 0, squares_ = 0;
   std::size_t count_ = 0;
 };
@@ -241,7 +243,7 @@ struct Simulation::Impl {
     Attempt a = end_of_step(moved(problem, h, {{b1, &k1}, {b2, &s2.v}, {b3, &s3.v}}), s3, &s2, 1.0);
     if (a.cause) return a;
     const auto& k4 = a.end.v;
-    ErrorEstimate err(opt.error_norm);
+    ErrorEstimate err(opt.error_norm, opt.error_cap);
     for (std::size_t k = 0; k < k1.size(); ++k)
       err.add(h * (e1 * k1[k][0] + e2 * s2.v[k][0] + e3 * s3.v[k][0] + e4 * k4[k][0]),
               h * (e1 * k1[k][1] + e2 * s2.v[k][1] + e3 * s3.v[k][1] + e4 * k4[k][1]));
@@ -298,7 +300,7 @@ struct Simulation::Impl {
     // miss (a 6-particle chain: 14 / tau estimated, RKC2 held at 22 / tau).
     a.stiffness = stage_stiffness(from->v, a.end.v, y_jm2, y_jm1);
     a.beta = scheme.beta;
-    ErrorEstimate err(opt.error_norm);
+    ErrorEstimate err(opt.error_norm, opt.error_cap);
     for (std::size_t k = 0; k < M; ++k)
       err.add(rkc2_error(y0[k][0], y_jm1[k][0], h, f0[k][0], a.end.v[k][0]),
               rkc2_error(y0[k][1], y_jm1[k][1], h, f0[k][1], a.end.v[k][1]));
@@ -464,6 +466,8 @@ Simulation::Simulation(const bem::Problem& initial, bem::SolverOptions solver,
   if (!(options.gap_min > 0)) throw std::invalid_argument("dynamics gap_min must be positive");
   if (!(options.tolerance > 0)) throw std::invalid_argument("dynamics tolerance must be positive");
   if (!(options.dt_max > 0)) throw std::invalid_argument("dynamics dt_max must be positive");
+  if (!(options.error_cap >= 1))
+    throw std::invalid_argument("dynamics error_cap must be at least 1");
   bem::validate(initial);
   if (!solver.scheduler) solver.scheduler = std::make_shared<engine::Scheduler>(solver.threads);
   m.problem = initial;

@@ -35,8 +35,9 @@ enum class ErrorNorm {
   max,
   /// The root mean square over the particles (as CVODE's and Hairer's codes weigh
   /// components): a few particles may err by more, while the configuration as a whole
-  /// keeps to the tolerance. In the seed's 30 % case a few dozen particles sliding in
-  /// clusters hold the max norm's steps; docs/dynamics.md.
+  /// keeps to the tolerance, but none by more than DynamicsOptions::error_cap times it. In
+  /// the seed's 30 % case a few dozen particles sliding in clusters hold the max norm's
+  /// steps; docs/dynamics.md.
   rms,
 };
 
@@ -46,9 +47,15 @@ struct DynamicsOptions {
   double t_end = 100;       ///< reduced time (tau)
   double gap_min = 0.04;    ///< hard-sphere gap, in R (particle-particle and wall)
   double tolerance = 1e-3;  ///< local error per step, in R (in error_norm over particles)
-  double dt_max = 1.0;      ///< largest step, tau
-  double dt_initial = 0;    ///< first step; 0: from the initial speeds
-  double repulsion_A = 1;   ///< SPEC §4.1, force unit mu0 H0^2 R
+  /// With the rms norm, no particle's error above error_cap x tolerance either (>= 1; 1 is
+  /// the max norm). Without a cap the rms norm lets a few particles in a dense cluster err
+  /// by tolerance x sqrt(M / few): in the seed's 30 % case at 2.2 tau a dozen of them
+  /// zig-zagged from step to step at Bogacki-Shampine's stability limit, and mu_eff lagged
+  /// the resolved run's by 14 % of its rise over 0.4 tau (docs/dynamics.md).
+  double error_cap = 3;
+  double dt_max = 1.0;     ///< largest step, tau
+  double dt_initial = 0;   ///< first step; 0: from the initial speeds
+  double repulsion_A = 1;  ///< SPEC §4.1, force unit mu0 H0^2 R
   double repulsion_beta = 40;
   long max_steps = 10000000;
 };

@@ -130,6 +130,7 @@ dynamics::DynamicsOptions build_dynamics_options(const CaseTable& t, const Scale
                                                     : dynamics::Integrator::adaptive;
   o.error_norm =
       t.text("dynamics.error_norm") == "rms" ? dynamics::ErrorNorm::rms : dynamics::ErrorNorm::max;
+  o.error_cap = t.number("dynamics.error_cap");
   o.repulsion_A = s.reduced(t, "dynamics.repulsion_A");
   o.repulsion_beta = s.reduced(t, "dynamics.repulsion_beta");
   return o;

@@ -163,6 +163,14 @@ const KeySpec kSchema[] = {
                 "particle's; \"rms\", their root mean square, which lets a few particles err "
                 "more and takes longer steps in dense cases (docs/dynamics.md)",
      .choices = kErrorNorms},
+    {.path = "dynamics.error_cap",
+     .type = number,
+     .range = Range::at_least_one,
+     .default_value = "3.0",
+     .meaning = "with error_norm = \"rms\": no particle's displacement error above error_cap "
+                "times the tolerance either (1 makes it the max norm); without it a few "
+                "particles in a dense cluster zig-zag at the integrator's stability limit "
+                "(docs/dynamics.md)"},
     {.path = "dynamics.integrator",
      .type = string,
      .default_value = R"("adaptive")",

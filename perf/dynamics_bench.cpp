@@ -16,7 +16,7 @@ int main(int argc, char** argv) {
   CLI::App app{"mrfluid dynamics benchmark"};
   int count = 341, threads = 1;
   long max_steps = 1000000;
-  double t_end = 0.5, accuracy = 1e-3, tolerance = 1e-2;
+  double t_end = 0.5, accuracy = 1e-3, tolerance = 1e-2, error_cap = 3;
   unsigned long seed = 1;
   bool trace = false;
   int cluster_size = 8;
@@ -35,6 +35,8 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"adaptive", "bogacki-shampine", "rkc2"}));
   app.add_option("--error-norm", error_norm, "max (the default) or rms over the particles")
       ->check(CLI::IsMember({"max", "rms"}));
+  app.add_option("--error-cap", error_cap,
+                 "with --error-norm rms: no particle's error above this times the tolerance");
   app.add_option("--seed", seed, "placement seed");
   app.add_flag("--trace", trace, "one line per accepted step on stderr (t, dt, rejected, GMRES)");
   app.add_option(
@@ -84,6 +86,7 @@ int main(int argc, char** argv) {
            error_norm == "rms" ? mrf::dynamics::ErrorNorm::rms : mrf::dynamics::ErrorNorm::max,
        .t_end = t_end,
        .tolerance = tolerance,
+       .error_cap = error_cap,
        .max_steps = max_steps});
   if (!restore_state.empty()) {
     const auto c = mrf::io::read_checkpoint(restore_state);
@@ -128,6 +131,7 @@ int main(int argc, char** argv) {
       {"tolerance", tolerance},
       {"integrator", integrator},
       {"error_norm", error_norm},
+      {"error_cap", error_cap},
       {"cluster_gap", cluster_gap},
       {"resolution", resolution},
       {"cluster_size", cluster_size},

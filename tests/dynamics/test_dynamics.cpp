@@ -319,26 +319,44 @@ TEST_CASE("far apart along the field, two disks close in as mutually induced dip
 
 // The rms error norm (DynamicsOptions::error_norm): where only a pair moves among
 // particles that hardly do, its estimate is the pair's error times sqrt(2/M), so its steps
-// are longer than the max norm's, and the hard-sphere rule holds all the same.
-TEST_CASE("the rms error norm: longer steps where few particles move, gap_min held") {
+// are longer than the max norm's, and the hard-sphere rule holds all the same. The cap
+// (DynamicsOptions::error_cap) bounds the pair's error by cap x tolerance: at 1 the steps
+// are the max norm's exactly, and between 1 and sqrt(M/2) (3.2 here) the steps lie between.
+TEST_CASE("the rms error norm: longer steps where few particles move, gap_min held, capped") {
   bem::Problem p = free_pair(0.6, true);
   for (int i = 0; i < 18; ++i)  // 30 R apart and from the pair: nearly still
     p.particles.push_back(
         {.x = 30.0 * (1 + i % 6), .y = 30.0 * (i / 6 - 1), .radius = 1, .mu_r = 100});
-  long steps[2] = {};
-  double gap[2] = {};
-  for (auto norm : {dynamics::ErrorNorm::max, dynamics::ErrorNorm::rms}) {
-    const DynamicsOptions o{.error_norm = norm, .t_end = 4, .gap_min = 0.04, .tolerance = 1e-5};
+  struct Norm {
+    dynamics::ErrorNorm norm;
+    double cap;
+  };
+  const Norm norms[] = {{dynamics::ErrorNorm::max, 3},
+                        {dynamics::ErrorNorm::rms, 1},
+                        {dynamics::ErrorNorm::rms, 1.5},
+                        {dynamics::ErrorNorm::rms, 1e9}};
+  long steps[4] = {};
+  double gap[4] = {}, x[4] = {};
+  for (int k = 0; k < 4; ++k) {
+    const DynamicsOptions o{.error_norm = norms[k].norm,
+                            .t_end = 4,
+                            .gap_min = 0.04,
+                            .tolerance = 1e-5,
+                            .error_cap = norms[k].cap};
     Simulation s(p, fast, o);
     s.run([&](const Simulation&, const dynamics::Observables& obs) {
       CHECK(obs.min_gap >= o.gap_min * (1 - 1e-9));
     });
-    const int k = norm == dynamics::ErrorNorm::rms;
     steps[k] = s.observables().step + s.observables().rejected;
     gap[k] = pair_gap(s.problem());
+    x[k] = s.problem().particles[0].x;
   }
-  MESSAGE("attempts: max ", steps[0], ", rms ", steps[1]);
-  CHECK(gap[0] == doctest::Approx(0.04).epsilon(0.05));
-  CHECK(gap[1] == doctest::Approx(0.04).epsilon(0.05));
-  CHECK(steps[1] < 0.85 * steps[0]);  // 59 and 45 when written
+  MESSAGE("attempts: max ", steps[0], ", rms capped at 1 ", steps[1], ", at 1.5 ", steps[2],
+          ", uncapped ", steps[3]);
+  for (int k = 0; k < 4; ++k) CHECK(gap[k] == doctest::Approx(0.04).epsilon(0.05));
+  CHECK(steps[1] == steps[0]);  // the cap at 1 is the max norm
+  CHECK(x[1] == x[0]);
+  CHECK(steps[2] < steps[0]);
+  CHECK(steps[3] < steps[2]);
+  CHECK(steps[3] < 0.85 * steps[0]);  // 59 and 45 when written
 }

@@ -95,6 +95,7 @@ TEST_CASE("dynamics config: absent keys take the schema's defaults, which are th
   CHECK(c.dynamics.dt_max == d.dt_max);
   CHECK(c.dynamics.integrator == d.integrator);
   CHECK(c.dynamics.error_norm == d.error_norm);
+  CHECK(c.dynamics.error_cap == d.error_cap);
   CHECK(c.dynamics.repulsion_A == d.repulsion_A);
   CHECK(c.dynamics.repulsion_beta == d.repulsion_beta);
   CHECK(c.dynamics.max_steps == d.max_steps);
@@ -175,6 +176,8 @@ TEST_CASE("dynamics config: values out of range name the key") {
        "\"rkc2\""},
       {"t_end = 2.0", "t_end = 2.0\nerror_norm = \"l2\"",
        "dynamics.error_norm = \"l2\": expected one of \"max\", \"rms\""},
+      {"t_end = 2.0", "t_end = 2.0\nerror_cap = 0.5",
+       "dynamics.error_cap = 0.5: expected a number >= 1"},
       {"t_end = 2.0", "t_end = 2.0\nreynolds = 7.4",
        "dynamics.reynolds = 7.4: expected a number in (0, 7.4)"},
       {"t_end = 2.0", "t_end = 2.0\nreynolds = 10", "dynamics.reynolds = 10:"},
