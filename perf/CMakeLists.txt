@@ -1,5 +1,6 @@
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json REQUIRED)
+find_package(Eigen3 REQUIRED NO_MODULE)
 add_executable(fmm_bench fmm_bench.cpp)
 target_link_libraries(fmm_bench PRIVATE mrfluid::mrfluid mrfluid_testing CLI11::CLI11
                       nlohmann_json::nlohmann_json mrfluid_settings)
@@ -11,3 +12,7 @@ target_link_libraries(bem_bench PRIVATE mrfluid::mrfluid CLI11::CLI11 nlohmann_j
 add_executable(dynamics_bench dynamics_bench.cpp)
 target_link_libraries(dynamics_bench PRIVATE mrfluid::mrfluid CLI11::CLI11
                       nlohmann_json::nlohmann_json mrfluid_settings)
+
+add_executable(jacobian_probe jacobian_probe.cpp)
+target_link_libraries(jacobian_probe PRIVATE mrfluid::mrfluid CLI11::CLI11
+                      nlohmann_json::nlohmann_json Eigen3::Eigen mrfluid_settings)

@@ -155,7 +155,9 @@ int main(int argc, char** argv) {
   const double t_solve = median(solve), t_fmm = solve_only ? NAN : median(fmm_eval),
                t_fmm_loose = solve_only ? NAN : median(fmm_eval_loose);
   int nmin = 1 << 30, nmax = 0;
-  for (int n : last.nodes_per_particle) nmin = std::min(nmin, n), nmax = std::max(nmax, n);
+  std::size_t particle_unknowns = 0;
+  for (int n : last.nodes_per_particle)
+    nmin = std::min(nmin, n), nmax = std::max(nmax, n), particle_unknowns += std::size_t(n);
   nlohmann::json j{
       {"count", count},
       {"area_fraction", count * M_PI / (problem.Lx * problem.Ly)},
@@ -163,6 +165,7 @@ int main(int argc, char** argv) {
       {"discretization", disc},
       {"threads", threads},
       {"unknowns", last.unknowns},
+      {"wall_unknowns", last.unknowns - particle_unknowns},
       {"nodes_per_particle_min", nmin},
       {"nodes_per_particle_max", nmax},
       {"gmres_iterations", last.gmres_iterations},

@@ -1,0 +1,259 @@
+// The Jacobian of the particles' projected velocities (SPEC §4.2) at one state, from
+// finite differences over a distance-2 colouring of the near-neighbour graph (Curtis,
+// Powell & Reid 1974): each colour's particles are displaced together, one solve per
+// colour and direction, and each particle's velocity change is credited to the one
+// displaced particle within its neighbourhood. The long-range couplings beyond the
+// neighbourhood are left out, so this is the local part of J: what a linearly implicit
+// step would treat implicitly. Reports the spectrum of its symmetric part, its asymmetry,
+// and how well it reproduces directional derivatives of the full right-hand side.
+//
+//   build/bin/jacobian_probe --checkpoint RUN/checkpoint.h5 --threads 2
+#include <CLI/CLI.hpp>
+#include <Eigen/Dense>
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <iostream>
+#include <mrfluid/bem/solver.hpp>
+#include <mrfluid/dynamics/forces.hpp>
+#include <mrfluid/io/checkpoint.hpp>
+#include <mrfluid/io/positions_file.hpp>
+#include <nlohmann/json.hpp>
+#include <random>
+
+namespace {
+
+using mrf::bem::Vec2;
+
+struct Velocity {
+  const mrf::bem::SolverOptions& solver;
+  const mrf::dynamics::Repulsion& rep;
+  const mrf::dynamics::Contacts& contacts;
+  const mrf::bem::DensityField* warm = nullptr;
+  long solves = 0;
+
+  // F_mag + F_rep, projected on the contacts of the base state (fixed, as within a step)
+  // or not.
+  std::vector<Vec2> operator()(const mrf::bem::Problem& p, bool project,
+                               mrf::bem::DensityField* field = nullptr) {
+    mrf::bem::Solver s(p, solver);
+    const auto r = warm ? s.solve(*warm) : s.solve();
+    ++solves;
+    std::vector<Vec2> v = r.forces;
+    mrf::dynamics::add_repulsion(p, rep, v);
+    if (project) mrf::dynamics::project_velocities(p, contacts, v);
+    if (field) *field = s.density_field();
+    return v;
+  }
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"mrfluid: the local Jacobian of the particle dynamics at one state"};
+  std::string checkpoint, positions;
+  double accuracy = 1e-3, delta = 1e-2, range = 0.5, gap_min = 0.04, tolerance = 0.003;
+  int threads = 1;
+  app.add_option("--checkpoint", checkpoint, "a run's checkpoint.h5 (reduced units)");
+  app.add_option("--positions", positions, "or centres (x,y in R per line)");
+  app.add_option("--accuracy", accuracy, "force accuracy of each solve");
+  app.add_option("--delta", delta, "finite-difference displacement, R");
+  app.add_option("--range", range, "neighbours: gaps below this, R");
+  app.add_option("--gap-min", gap_min, "dynamics.gap_min, R");
+  app.add_option("--tolerance", tolerance, "dynamics.tolerance (sets the contact margin), R");
+  app.add_option("--threads", threads, "worker threads");
+  CLI11_PARSE(app, argc, argv);
+
+  mrf::bem::Problem p{.domain = mrf::bem::Domain::box, .Lx = 158, .Ly = 66.67, .H0 = 1};
+  mrf::io::Checkpoint saved;
+  if (!checkpoint.empty()) saved = mrf::io::read_checkpoint(checkpoint);
+  const auto centres = checkpoint.empty() ? mrf::io::read_positions(positions) : saved.positions;
+  for (const auto& c : centres)
+    p.particles.push_back({.x = c[0], .y = c[1], .radius = 1, .mu_r = 2000});
+  const std::size_t M = p.particles.size();
+  const auto t_start = std::chrono::steady_clock::now();
+
+  mrf::bem::SolverOptions so{.accuracy = accuracy, .cross_checks = false, .threads = threads};
+  so.scheduler = std::make_shared<mrf::engine::Scheduler>(threads);
+  const mrf::dynamics::Repulsion rep{};
+  // The contact margin of dynamics/simulation.cpp (Simulation::Impl::contact).
+  const double contact = gap_min + std::max(1e-9, std::min(0.1 * tolerance, 0.1 * gap_min));
+  const auto contacts = mrf::dynamics::find_contacts(p, gap_min, contact, 0, {});
+  Velocity f{so, rep, contacts};
+  mrf::bem::DensityField base;
+  const std::vector<Vec2> f0 = f(p, true, &base);
+  const std::vector<Vec2> u0 = f(p, false);
+  f.warm = &base;
+
+  // Neighbours: gaps below `range` (a cell list would do; M^2 is seconds here).
+  std::vector<std::vector<std::size_t>> near(M);
+  for (std::size_t i = 0; i < M; ++i)
+    for (std::size_t j = i + 1; j < M; ++j) {
+      const double d =
+          std::hypot(p.particles[i].x - p.particles[j].x, p.particles[i].y - p.particles[j].y) - 2;
+      if (d < range) near[i].push_back(j), near[j].push_back(i);
+    }
+  // Greedy distance-2 colouring: no two particles of a colour share a neighbour.
+  std::vector<int> colour(M, -1);
+  int colours = 0;
+  for (std::size_t i = 0; i < M; ++i) {
+    std::vector<char> used(M + 1, 0);
+    auto mark = [&](std::size_t k) {
+      if (colour[k] >= 0) used[std::size_t(colour[k])] = 1;
+    };
+    for (std::size_t j : near[i]) {
+      mark(j);
+      for (std::size_t k : near[j]) mark(k);
+    }
+    int c = 0;
+    while (used[std::size_t(c)]) ++c;
+    colour[i] = c, colours = std::max(colours, c + 1);
+  }
+
+  // J(2j + a, 2i + b) = d v_j[a] / d x_i[b].
+  Eigen::MatrixXd J = Eigen::MatrixXd::Zero(Eigen::Index(2 * M), Eigen::Index(2 * M));
+  for (int c = 0; c < colours; ++c)
+    for (int b = 0; b < 2; ++b) {
+      mrf::bem::Problem q = p;
+      for (std::size_t i = 0; i < M; ++i)
+        if (colour[i] == c) (b == 0 ? q.particles[i].x : q.particles[i].y) += delta;
+      const auto v = f(q, false);
+      for (std::size_t j = 0; j < M; ++j) {
+        auto credit = [&](std::size_t i) {
+          if (colour[i] != c) return;
+          for (int a = 0; a < 2; ++a)
+            J(Eigen::Index(2 * j + a), Eigen::Index(2 * i + b)) = (v[j][a] - u0[j][a]) / delta;
+        };
+        credit(j);
+        for (std::size_t i : near[j]) credit(i);
+      }
+    }
+
+  // The contacts held as equalities: n . (d_l - d_k) = 0 for pairs, n . d_k = 0 for walls.
+  // The projected dynamics moves in their null space Z; its linearisation there is
+  // Z^T J Z (the constraint forces' turning with the bonds left out).
+  const std::size_t rows = contacts.pairs.size() + contacts.walls.size();
+  Eigen::MatrixXd Ct =
+      Eigen::MatrixXd::Zero(Eigen::Index(2 * M), Eigen::Index(std::max<std::size_t>(rows, 1)));
+  {
+    Eigen::Index r = 0;
+    for (const auto& [k, l] : contacts.pairs) {
+      const double dx = p.particles[l].x - p.particles[k].x,
+                   dy = p.particles[l].y - p.particles[k].y;
+      const double d = std::hypot(dx, dy);
+      Ct(Eigen::Index(2 * k), r) = -dx / d, Ct(Eigen::Index(2 * k + 1), r) = -dy / d;
+      Ct(Eigen::Index(2 * l), r) = dx / d, Ct(Eigen::Index(2 * l + 1), r) = dy / d;
+      ++r;
+    }
+    for (const auto& [k, w] : contacts.walls) {
+      Ct(Eigen::Index(2 * k + (w < 2 ? 0 : 1)), r) = (w % 2 == 0) ? -1.0 : 1.0;
+      ++r;
+    }
+  }
+  Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(Ct);
+  const Eigen::Index rank = rows ? qr.rank() : 0;
+  const Eigen::MatrixXd Q = qr.householderQ();
+  const Eigen::MatrixXd Z = Q.rightCols(Eigen::Index(2 * M) - rank);
+  // The contact forces lambda of the projection, f0 = u0 + C^T lambda (unit mobility), and
+  // their turning with the bonds: a pair's lambda n on l and -lambda n on k, with
+  // dn = (I - n n^T)(d_l - d_k) / |x_l - x_k|. Without this term a central attraction
+  // would look like a tangential stiffness F / d that rolling does not feel.
+  Eigen::VectorXd df(Eigen::Index(2 * M));
+  for (std::size_t k = 0; k < M; ++k)
+    for (int a = 0; a < 2; ++a) df[Eigen::Index(2 * k + a)] = f0[k][a] - u0[k][a];
+  const Eigen::VectorXd lambda_c = rows ? Eigen::VectorXd(qr.solve(df)) : Eigen::VectorXd();
+  Eigen::MatrixXd Jt = J;
+  for (std::size_t r = 0; r < contacts.pairs.size(); ++r) {
+    const auto [k, l] = contacts.pairs[r];
+    const double dx = p.particles[l].x - p.particles[k].x, dy = p.particles[l].y - p.particles[k].y;
+    const double d = std::hypot(dx, dy), nx = dx / d, ny = dy / d;
+    const double P[2][2] = {{1 - nx * nx, -nx * ny}, {-nx * ny, 1 - ny * ny}};
+    const double c = lambda_c[Eigen::Index(r)] / d;
+    for (int a = 0; a < 2; ++a)
+      for (int b = 0; b < 2; ++b) {
+        Jt(Eigen::Index(2 * l + a), Eigen::Index(2 * l + b)) += c * P[a][b];
+        Jt(Eigen::Index(2 * l + a), Eigen::Index(2 * k + b)) -= c * P[a][b];
+        Jt(Eigen::Index(2 * k + a), Eigen::Index(2 * k + b)) += c * P[a][b];
+        Jt(Eigen::Index(2 * k + a), Eigen::Index(2 * l + b)) -= c * P[a][b];
+      }
+  }
+
+  // The softest mode's participation (Sum |m_k|^2)^2 / Sum |m_k|^4 over particles.
+  auto participation = [&](const Eigen::VectorXd& u) {
+    double s2 = 0, s4 = 0;
+    for (std::size_t k = 0; k < M; ++k) {
+      const double m2 = u[Eigen::Index(2 * k)] * u[Eigen::Index(2 * k)] +
+                        u[Eigen::Index(2 * k + 1)] * u[Eigen::Index(2 * k + 1)];
+      s2 += m2, s4 += m2 * m2;
+    }
+    return s4 > 0 ? s2 * s2 / s4 : 0.0;
+  };
+  // Directional derivatives of the projected right-hand side (what the stepper sees)
+  // against the local J: along a direction in the contacts' null space.
+  auto check = [&](const Eigen::VectorXd& dir) {
+    const double umax = dir.cwiseAbs().maxCoeff();
+    mrf::bem::Problem q = p;
+    for (std::size_t i = 0; i < M; ++i)
+      q.particles[i].x += delta * dir[Eigen::Index(2 * i)] / umax,
+          q.particles[i].y += delta * dir[Eigen::Index(2 * i + 1)] / umax;
+    const auto v = f(q, true);
+    Eigen::VectorXd fd(Eigen::Index(2 * M));
+    for (std::size_t j = 0; j < M; ++j)
+      for (int a = 0; a < 2; ++a)
+        fd[Eigen::Index(2 * j + a)] = (v[j][a] - f0[j][a]) / (delta / umax);
+    const Eigen::VectorXd local = Jt * dir;
+    const Eigen::VectorXd zfd = Z.transpose() * fd, zlocal = Z.transpose() * local;
+    return nlohmann::json{{"relative_difference_in_null_space", (zfd - zlocal).norm() / zfd.norm()},
+                          {"rayleigh_full", dir.dot(fd) / dir.squaredNorm()},
+                          {"rayleigh_local", dir.dot(local) / dir.squaredNorm()}};
+  };
+  auto spectrum = [&](const Eigen::MatrixXd& A) {
+    const Eigen::MatrixXd Sym = 0.5 * (A + A.transpose());
+    Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(Sym);
+    const Eigen::VectorXd& lambda = eig.eigenvalues();  // ascending
+    nlohmann::json counts;
+    for (double x : {1.0, 2.0, 5.0, 10.0, 20.0, 50.0, 100.0, 200.0}) {
+      long below = 0, above = 0;
+      for (Eigen::Index k = 0; k < lambda.size(); ++k) below += lambda[k]<-x, above += lambda[k]> x;
+      counts[std::to_string(int(x))] = {below, above};
+    }
+    return std::make_pair(
+        nlohmann::json{{"dimension", A.rows()},
+                       {"most_negative", lambda[0]},
+                       {"most_positive", lambda[lambda.size() - 1]},
+                       {"asymmetry", (A - A.transpose()).norm() / (A + A.transpose()).norm()},
+                       {"eigenvalues_below_minus_above_plus", counts}},
+        Eigen::VectorXd(eig.eigenvectors().col(0)));
+  };
+  auto [free_spectrum, free_mode] = spectrum(J);
+  auto [held_spectrum, held_mode] = spectrum(Z.transpose() * Jt * Z);
+  const Eigen::VectorXd stiffest = Z * held_mode;
+  held_spectrum["participation_of_most_negative"] = participation(stiffest);
+  held_spectrum["check_stiffest"] = check(stiffest);
+  std::mt19937_64 rng(7);
+  std::normal_distribution<double> normal;
+  Eigen::VectorXd random(Z.cols());
+  for (Eigen::Index k = 0; k < random.size(); ++k) random[k] = normal(rng);
+  held_spectrum["check_random"] = check(Z * random);
+  long degree = 0;
+  for (const auto& n : near) degree = std::max<long>(degree, long(n.size()));
+  nlohmann::json out{
+      {"particles", M},
+      {"t", saved.t},
+      {"dt", saved.dt},
+      {"rho_of_checkpoint", saved.stiffness.rho},
+      {"accuracy", accuracy},
+      {"delta", delta},
+      {"range", range},
+      {"contacts", contacts.pairs.size()},
+      {"wall_contacts", contacts.walls.size()},
+      {"largest_degree", degree},
+      {"colours", colours},
+      {"constraint_rank", rank},
+      {"unconstrained", free_spectrum},
+      {"in_the_contacts_null_space", held_spectrum},
+      {"solves", f.solves},
+      {"seconds",
+       std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count()}};
+  std::cout << out.dump(1) << '\n';
+}
