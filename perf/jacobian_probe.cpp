@@ -52,7 +52,7 @@ struct Velocity {
 int main(int argc, char** argv) {
   CLI::App app{"mrfluid: the local Jacobian of the particle dynamics at one state"};
   std::string checkpoint, positions;
-  double accuracy = 1e-3, delta = 1e-2, range = 0.5, gap_min = 0.04, tolerance = 0.003;
+  double accuracy = 1e-3, delta = 1e-2, range = 0.5, gap_min = 0.04, tolerance = 0.003, step = 0;
   int threads = 1;
   app.add_option("--checkpoint", checkpoint, "a run's checkpoint.h5 (reduced units)");
   app.add_option("--positions", positions, "or centres (x,y in R per line)");
@@ -62,6 +62,8 @@ int main(int argc, char** argv) {
   app.add_option("--gap-min", gap_min, "dynamics.gap_min, R");
   app.add_option("--tolerance", tolerance, "dynamics.tolerance (sets the contact margin), R");
   app.add_option("--threads", threads, "worker threads");
+  app.add_option("--step", step,
+                 "project on the contacts of a step this long (tau), speculative ones included");
   CLI11_PARSE(app, argc, argv);
 
   mrf::bem::Problem p{.domain = mrf::bem::Domain::box, .Lx = 158, .Ly = 66.67, .H0 = 1};
@@ -78,8 +80,11 @@ int main(int argc, char** argv) {
   const mrf::dynamics::Repulsion rep{};
   // The contact margin of dynamics/simulation.cpp (Simulation::Impl::contact).
   const double contact = gap_min + std::max(1e-9, std::min(0.1 * tolerance, 0.1 * gap_min));
-  const auto contacts = mrf::dynamics::find_contacts(p, gap_min, contact, 0, {});
+  // The stepper's contacts for a step of length `step` (speculative ones included), or the
+  // touching ones only (step = 0).
+  mrf::dynamics::Contacts contacts = mrf::dynamics::find_contacts(p, gap_min, contact, 0, {});
   Velocity f{so, rep, contacts};
+  if (step > 0) contacts = mrf::dynamics::step_contacts(p, gap_min, contact, step, f(p, false));
   mrf::bem::DensityField base;
   const std::vector<Vec2> f0 = f(p, true, &base);
   const std::vector<Vec2> u0 = f(p, false);
@@ -230,6 +235,7 @@ int main(int argc, char** argv) {
   const Eigen::VectorXd stiffest = Z * held_mode;
   held_spectrum["participation_of_most_negative"] = participation(stiffest);
   held_spectrum["check_stiffest"] = check(stiffest);
+  held_spectrum["check_stiffest_reversed"] = check(-stiffest);
   std::mt19937_64 rng(7);
   std::normal_distribution<double> normal;
   Eigen::VectorXd random(Z.cols());
@@ -245,6 +251,9 @@ int main(int argc, char** argv) {
       {"accuracy", accuracy},
       {"delta", delta},
       {"range", range},
+      {"step", step},
+      {"speculative_contacts", std::count_if(contacts.pair_allow.begin(), contacts.pair_allow.end(),
+                                             [](double a) { return a > 0; })},
       {"contacts", contacts.pairs.size()},
       {"wall_contacts", contacts.walls.size()},
       {"largest_degree", degree},
