@@ -17,6 +17,7 @@
 #include <mrfluid/bem/solver.hpp>
 #include <mrfluid/dynamics/forces.hpp>
 #include <mrfluid/io/checkpoint.hpp>
+#include <mrfluid/io/config.hpp>
 #include <mrfluid/io/positions_file.hpp>
 #include <nlohmann/json.hpp>
 #include <random>
@@ -59,25 +60,39 @@ int main(int argc, char** argv) {
   app.add_option("--accuracy", accuracy, "force accuracy of each solve");
   app.add_option("--delta", delta, "finite-difference displacement, R");
   app.add_option("--range", range, "neighbours: gaps below this, R");
-  app.add_option("--gap-min", gap_min, "dynamics.gap_min, R");
-  app.add_option("--tolerance", tolerance, "dynamics.tolerance (sets the contact margin), R");
+  app.add_option("--gap-min", gap_min, "dynamics.gap_min, R (with --positions)");
+  app.add_option("--tolerance", tolerance,
+                 "dynamics.tolerance (sets the contact margin), R (with --positions)");
   app.add_option("--threads", threads, "worker threads");
   app.add_option("--step", step,
                  "project on the contacts of a step this long (tau), speculative ones included");
   CLI11_PARSE(app, argc, argv);
 
+  // A checkpoint carries its run's case: the box, the particles' radius and permeability,
+  // gap_min, the tolerance and the repulsion come from there (reduced units). A positions
+  // file is taken in the seed's box at mu_r 2000 and the options above.
   mrf::bem::Problem p{.domain = mrf::bem::Domain::box, .Lx = 158, .Ly = 66.67, .H0 = 1};
+  mrf::dynamics::Repulsion rep{};
   mrf::io::Checkpoint saved;
-  if (!checkpoint.empty()) saved = mrf::io::read_checkpoint(checkpoint);
-  const auto centres = checkpoint.empty() ? mrf::io::read_positions(positions) : saved.positions;
-  for (const auto& c : centres)
-    p.particles.push_back({.x = c[0], .y = c[1], .radius = 1, .mu_r = 2000});
+  if (!checkpoint.empty()) {
+    saved = mrf::io::read_checkpoint(checkpoint);
+    const auto c = mrf::io::parse_case(saved.config, checkpoint, {}, mrf::io::Purpose::run);
+    p = c.problem;
+    gap_min = c.dynamics.gap_min, tolerance = c.dynamics.tolerance;
+    rep = {c.dynamics.repulsion_A, c.dynamics.repulsion_beta};
+    if (p.particles.size() != saved.positions.size())
+      throw std::invalid_argument("the checkpoint's case places another number of particles");
+    for (std::size_t k = 0; k < p.particles.size(); ++k)
+      p.particles[k].x = saved.positions[k][0], p.particles[k].y = saved.positions[k][1];
+  } else {
+    for (const auto& c : mrf::io::read_positions(positions))
+      p.particles.push_back({.x = c[0], .y = c[1], .radius = 1, .mu_r = 2000});
+  }
   const std::size_t M = p.particles.size();
   const auto t_start = std::chrono::steady_clock::now();
 
   mrf::bem::SolverOptions so{.accuracy = accuracy, .cross_checks = false, .threads = threads};
   so.scheduler = std::make_shared<mrf::engine::Scheduler>(threads);
-  const mrf::dynamics::Repulsion rep{};
   // The contact margin of dynamics/simulation.cpp (Simulation::Impl::contact).
   const double contact = gap_min + std::max(1e-9, std::min(0.1 * tolerance, 0.1 * gap_min));
   // The stepper's contacts for a step of length `step` (speculative ones included), or the
