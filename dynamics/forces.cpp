@@ -78,6 +78,10 @@ double min_gap(const bem::Problem& p) {
   return g;
 }
 
+double contact_gap(double gap_min, double tolerance) {
+  return gap_min + std::max(1e-9, std::min(0.1 * tolerance, 0.1 * gap_min));
+}
+
 Contacts find_contacts(const bem::Problem& p, double gap_min, double contact, double h,
                        std::span<const Vec2> v) {
   Contacts c;

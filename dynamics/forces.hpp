@@ -32,6 +32,12 @@ struct Contacts {
   std::vector<std::pair<std::size_t, int>> walls;
   std::vector<double> pair_allow, wall_allow;
 };
+/// The gap below which a pair (or a particle and a wall) counts as touching for the
+/// velocity projection: a step can land a little above gap_min, and such a pair must not
+/// close in further. The margin follows the step tolerance but stays below a tenth of
+/// gap_min, so that a loose tolerance (a fixed-step run) does not freeze pairs far apart.
+double contact_gap(double gap_min, double tolerance);
+
 /// Contacts for a step of length h from p: pairs (and walls) closer than `contact` may
 /// not approach; those that their speeds `v` could bring together within the step may
 /// approach at (gap - gap_min) / h, so that the step ends with them at gap_min instead of

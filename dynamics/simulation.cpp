@@ -100,13 +100,7 @@ struct Simulation::Impl {
   clock_type::time_point start = clock_type::now();
   mutable Work work;
 
-  // Pairs this close count as touching for the velocity projection: a step can land a
-  // little above gap_min, and such a pair must not be allowed to close in further. The
-  // margin follows the step tolerance but stays below a tenth of gap_min, so that a
-  // loose tolerance (a fixed-step run) does not freeze pairs far apart.
-  double contact() const {
-    return opt.gap_min + std::max(1e-9, std::min(0.1 * opt.tolerance, 0.1 * opt.gap_min));
-  }
+  double contact() const { return contact_gap(opt.gap_min, opt.tolerance); }
 
   // The contacts of the step's start hold for all its stages, so that the right-hand
   // side is smooth within a step (contacts switching between stages would make the

@@ -93,8 +93,7 @@ int main(int argc, char** argv) {
 
   mrf::bem::SolverOptions so{.accuracy = accuracy, .cross_checks = false, .threads = threads};
   so.scheduler = std::make_shared<mrf::engine::Scheduler>(threads);
-  // The contact margin of dynamics/simulation.cpp (Simulation::Impl::contact).
-  const double contact = gap_min + std::max(1e-9, std::min(0.1 * tolerance, 0.1 * gap_min));
+  const double contact = mrf::dynamics::contact_gap(gap_min, tolerance);
   // The stepper's contacts for a step of length `step` (speculative ones included), or the
   // touching ones only (step = 0).
   mrf::dynamics::Contacts contacts = mrf::dynamics::find_contacts(p, gap_min, contact, 0, {});
