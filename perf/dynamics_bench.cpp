@@ -22,6 +22,7 @@ int main(int argc, char** argv) {
   int cluster_size = 8;
   std::size_t cluster_unknowns = 256;
   double reuse_shift = 0.05, cluster_gap = 0, fmm_reuse_shift = 0.1, resolution = 1;
+  std::vector<double> box{158, 66.67};
   std::string positions, save_state, restore_state, integrator = "adaptive", error_norm = "max";
   app.add_option("--count", count, "particles (seed: 170, 341, 511, 682, 1024)");
   app.add_option("--t-end", t_end, "simulated time, tau (0.09 s is 142 tau at Re = 1e-3)");
@@ -51,17 +52,24 @@ int main(int argc, char** argv) {
   app.add_option("--fmm-reuse-shift", fmm_reuse_shift,
                  "stages move the FMM plan of the step's start while no node moved farther, R "
                  "(negative: every solve builds its own)");
+  app.add_option("--box", box,
+                 "the container's sides Lx Ly, R (the seed's cases: 158 66.666667, 2.37e-4 x "
+                 "1e-4 m at R = 1.5e-6 m; 66.67, the default, is what the earlier entries of "
+                 "perf/RESULTS.md ran with)")
+      ->expected(2);
   app.add_option("--positions", positions,
                  "start from these centres (x,y in R per line), e.g. a clustered state, "
                  "instead of a random placement");
   app.add_option("--save-state", save_state,
                  "write the integrator's state to this checkpoint file after every accepted "
                  "step (to replay a step that went wrong)");
-  app.add_option("--restore", restore_state,
-                 "continue from a state --save-state wrote (same --count, --seed and options)");
+  app.add_option(
+      "--restore", restore_state,
+      "continue from a state --save-state wrote, or a run's checkpoint.h5 (same --count and "
+      "options; a seed case's checkpoint with --box 158 66.666667)");
   CLI11_PARSE(app, argc, argv);
 
-  mrf::bem::Problem p{.domain = mrf::bem::Domain::box, .Lx = 158, .Ly = 66.67, .H0 = 1};
+  mrf::bem::Problem p{.domain = mrf::bem::Domain::box, .Lx = box[0], .Ly = box[1], .H0 = 1};
   if (positions.empty())
     p.particles = mrf::dynamics::random_placement(p.Lx, p.Ly, count, 1, 2000, 0.04, seed);
   else
@@ -126,6 +134,7 @@ int main(int argc, char** argv) {
   const auto& w = sim.work();
   nlohmann::json j{
       {"count", count},
+      {"box", box},
       {"threads", threads},
       {"accuracy", accuracy},
       {"tolerance", tolerance},
