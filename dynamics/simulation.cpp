@@ -65,13 +65,16 @@ double stage_stiffness(const std::vector<Vec2>& f_a, const std::vector<Vec2>& f_
 }
 
 // A step's error estimate over the particles (DynamicsOptions::error_norm and error_cap),
-// from each particle's displacement error e_k (R).
+// from each particle's displacement error e_k (R), which `each` (if given) collects.
 class ErrorEstimate {
  public:
-  ErrorEstimate(ErrorNorm norm, double cap) : norm_(norm), cap_(cap) {}
+  ErrorEstimate(ErrorNorm norm, double cap, std::vector<double>* each)
+      : norm_(norm), cap_(cap), each_(each) {}
   void add(double ex, double ey) {
-    largest_ = std::max(largest_, std::hypot(ex, ey));
+    const double e = std::hypot(ex, ey);
+    largest_ = std::max(largest_, e);
     squares_ += ex * ex + ey * ey, ++count_;
+    if (each_) each_->push_back(e);
   }
   double value() const {
     if (norm_ == ErrorNorm::max || count_ == 0) return largest_;
@@ -81,6 +84,7 @@ class ErrorEstimate {
  private:
   ErrorNorm norm_;
   double cap_;
+  std::vector<double>* each_;
   double largest_ = 0, squares_ = 0;
   std::size_t count_ = 0;
 };
@@ -99,6 +103,7 @@ struct Simulation::Impl {
   ChainStatistics chains;
   clock_type::time_point start = clock_type::now();
   mutable Work work;
+  std::function<void(const AttemptReport&)> attempt_hook;
 
   double contact() const { return contact_gap(opt.gap_min, opt.tolerance); }
 
@@ -176,10 +181,11 @@ struct Simulation::Impl {
     double factor = 1;
     bem::Problem next;
     Evaluation end;
-    double err = 0;                     ///< the error estimate, R
-    double stiffness = 0;               ///< stage_stiffness of the last two stages
-    double beta = 0;                    ///< RKC2: the scheme's stability interval
-    std::vector<Vec2> stiff_direction;  ///< f(y1) - f(Y3), which the stiffest modes rule
+    double err = 0;                       ///< the error estimate, R
+    double stiffness = 0;                 ///< stage_stiffness of the last two stages
+    double beta = 0;                      ///< RKC2: the scheme's stability interval
+    std::vector<Vec2> stiff_direction;    ///< f(y1) - f(Y3), which the stiffest modes rule
+    std::vector<double> particle_errors;  ///< for attempt_hook only
   };
   Attempt rejected_by(long& cause, double factor) const {
     Attempt a;
@@ -217,6 +223,7 @@ struct Simulation::Impl {
     if (err > opt.tolerance) {
       Attempt r = rejected_by(work.rejected_error, std::clamp(factor, 0.2, 0.9));
       r.stiffness = a.stiffness, r.beta = a.beta;
+      r.particle_errors = std::move(a.particle_errors);
       a = std::move(r);
     } else {
       a.factor = factor;
@@ -237,7 +244,7 @@ struct Simulation::Impl {
     Attempt a = end_of_step(moved(problem, h, {{b1, &k1}, {b2, &s2.v}, {b3, &s3.v}}), s3, &s2, 1.0);
     if (a.cause) return a;
     const auto& k4 = a.end.v;
-    ErrorEstimate err(opt.error_norm, opt.error_cap);
+    ErrorEstimate err(opt.error_norm, opt.error_cap, attempt_hook ? &a.particle_errors : nullptr);
     for (std::size_t k = 0; k < k1.size(); ++k)
       err.add(h * (e1 * k1[k][0] + e2 * s2.v[k][0] + e3 * s3.v[k][0] + e4 * k4[k][0]),
               h * (e1 * k1[k][1] + e2 * s2.v[k][1] + e3 * s3.v[k][1] + e4 * k4[k][1]));
@@ -294,7 +301,7 @@ struct Simulation::Impl {
     // miss (a 6-particle chain: 14 / tau estimated, RKC2 held at 22 / tau).
     a.stiffness = stage_stiffness(from->v, a.end.v, y_jm2, y_jm1);
     a.beta = scheme.beta;
-    ErrorEstimate err(opt.error_norm, opt.error_cap);
+    ErrorEstimate err(opt.error_norm, opt.error_cap, attempt_hook ? &a.particle_errors : nullptr);
     for (std::size_t k = 0; k < M; ++k)
       err.add(rkc2_error(y0[k][0], y_jm1[k][0], h, f0[k][0], a.end.v[k][0]),
               rkc2_error(y0[k][1], y_jm1[k][1], h, f0[k][1], a.end.v[k][1]));
@@ -513,6 +520,8 @@ const Observables& Simulation::step() {
     if (h != h_asked) contacts_for(h);
     Impl::Attempt a = stabilized ? m.attempt_rkc2(h, k1, rkc2_stages(h * m.stiff.rho))
                                  : m.attempt_bogacki_shampine(h, k1);
+    if (m.attempt_hook)
+      m.attempt_hook({m.t, h, stabilized, !a.cause, a.err, a.particle_errors, m.problem, k1});
     if (a.cause) {
       ++m.rejected, ++*a.cause;
       rejected_this_step = true;
@@ -591,6 +600,10 @@ std::span<const bem::Vec2> Simulation::dipoles() const {
 }
 std::span<const int> Simulation::cluster_id() const {
   return impl_->chains.id;
+}
+
+void Simulation::on_attempt(std::function<void(const AttemptReport&)> hook) {
+  impl_->attempt_hook = std::move(hook);
 }
 
 const Simulation::Work& Simulation::work() const {

@@ -146,6 +146,25 @@ class Simulation {
   };
   const Work& work() const;
 
+  /// One attempt at a step as the error control saw it, accepted or not: what holds the
+  /// steps of a run, particle by particle (perf/dynamics_bench --attempts). The
+  /// references hold only during the call.
+  struct AttemptReport {
+    double t = 0, h = 0;      ///< the step's start and length, tau
+    bool stabilized = false;  ///< RKC2 (else Bogacki-Shampine)
+    bool accepted = false;
+    /// The estimate the controller judged (R, DynamicsOptions::error_norm); 0 and no
+    /// particle errors for an attempt that ended before it (a stage not admissible, an
+    /// overshoot).
+    double error = 0;
+    std::span<const double> particle_errors;  ///< each particle's displacement error, R
+    const bem::Problem& start;                ///< the step's start
+    std::span<const bem::Vec2> velocities;    ///< its first stage, contacts projected out
+  };
+  /// Calls `hook` after every attempt (empty: none, the default; collecting the particle
+  /// errors costs one vector of M doubles an attempt).
+  void on_attempt(std::function<void(const AttemptReport&)> hook);
+
   State state() const;
   /// Continues from a saved state (positions, time, step size, last densities).
   void restore(const State& state);

@@ -5,8 +5,12 @@
 //
 //   build/bin/dynamics_bench --count 341 --t-end 0.5 --threads 2
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <chrono>
+#include <cmath>
+#include <fstream>
 #include <iostream>
+#include <mrfluid/dynamics/forces.hpp>
 #include <mrfluid/dynamics/simulation.hpp>
 #include <mrfluid/io/checkpoint.hpp>
 #include <mrfluid/io/positions_file.hpp>
@@ -23,6 +27,7 @@ int main(int argc, char** argv) {
   std::size_t cluster_unknowns = 256;
   double reuse_shift = 0.05, cluster_gap = 0, fmm_reuse_shift = 0.1, resolution = 1;
   std::vector<double> box{158, 66.67};
+  std::string attempts_file;
   std::string positions, save_state, restore_state, integrator = "adaptive", error_norm = "max";
   app.add_option("--count", count, "particles (seed: 170, 341, 511, 682, 1024)");
   app.add_option("--t-end", t_end, "simulated time, tau (0.09 s is 142 tau at Re = 1e-3)");
@@ -57,6 +62,10 @@ int main(int argc, char** argv) {
                  "1e-4 m at R = 1.5e-6 m; 66.67, the default, is what the earlier entries of "
                  "perf/RESULTS.md ran with)")
       ->expected(2);
+  app.add_option(
+      "--attempts", attempts_file,
+      "write every attempt at a step to this CSV: its error, the particles' largest "
+      "errors by rank, and where the worst particle stood (perf/attempts.py sums it up)");
   app.add_option("--positions", positions,
                  "start from these centres (x,y in R per line), e.g. a clustered state, "
                  "instead of a random placement");
@@ -108,6 +117,54 @@ int main(int argc, char** argv) {
                  c.velocities,
                  {k.stabilized, k.rho, k.rho_step, k.stiff_steps, k.switched_step, k.mode, k.h_last,
                   k.err_last}});
+  }
+  std::ofstream attempts;
+  if (!attempts_file.empty()) {
+    attempts.open(attempts_file);
+    if (!attempts) {
+      std::cerr << "cannot write " << attempts_file << '\n';
+      return 1;
+    }
+    attempts << "t,h,integrator,accepted,error,rms,e1,e2,e3,e5,e10,e20,e50,e100,"
+                "worst,worst_speed,worst_gap,worst_neighbour,worst_closing,worst_touching\n";
+    attempts.precision(9);
+    const double touching = mrf::dynamics::contact_gap(0.04, tolerance);
+    sim.on_attempt([&](const mrf::dynamics::Simulation::AttemptReport& r) {
+      attempts << r.t << ',' << r.h << ',' << (r.stabilized ? "rkc2" : "bs3") << ','
+               << int(r.accepted) << ',' << r.error;
+      const auto& e = r.particle_errors;
+      if (e.empty()) {
+        attempts << std::string(15, ',') << '\n';
+        return;
+      }
+      std::vector<double> sorted(e.begin(), e.end());
+      std::sort(sorted.begin(), sorted.end(), std::greater<>());
+      double squares = 0;
+      for (double x : e) squares += x * x;
+      attempts << ',' << std::sqrt(squares / double(e.size()));
+      for (std::size_t rank : {1, 2, 3, 5, 10, 20, 50, 100})
+        attempts << ',' << (rank <= sorted.size() ? sorted[rank - 1] : 0.0);
+      // The worst particle's nearest surface: another particle's (the speed at which
+      // they close in) or a wall's (-1).
+      const auto& P = r.start.particles;
+      const std::size_t k = std::size_t(std::max_element(e.begin(), e.end()) - e.begin());
+      double gap =
+                 std::min({P[k].x, r.start.Lx - P[k].x, P[k].y, r.start.Ly - P[k].y}) - P[k].radius,
+             closing = 0;
+      long neighbour = -1;
+      for (std::size_t l = 0; l < P.size(); ++l) {
+        if (l == k) continue;
+        const double dx = P[l].x - P[k].x, dy = P[l].y - P[k].y, d = std::hypot(dx, dy);
+        if (d - P[k].radius - P[l].radius < gap) {
+          gap = d - P[k].radius - P[l].radius, neighbour = long(l);
+          const auto& vk = r.velocities[k];
+          const auto& vl = r.velocities[l];
+          closing = -((vl[0] - vk[0]) * dx + (vl[1] - vk[1]) * dy) / d;
+        }
+      }
+      attempts << ',' << k << ',' << std::hypot(r.velocities[k][0], r.velocities[k][1]) << ','
+               << gap << ',' << neighbour << ',' << closing << ',' << int(gap < touching) << '\n';
+    });
   }
   sim.run([&](const mrf::dynamics::Simulation& s, const mrf::dynamics::Observables& o) {
     if (!save_state.empty()) {

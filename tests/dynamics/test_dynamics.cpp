@@ -360,3 +360,51 @@ TEST_CASE("the rms error norm: longer steps where few particles move, gap_min he
   CHECK(steps[3] < steps[2]);
   CHECK(steps[3] < 0.85 * steps[0]);  // 59 and 45 when written
 }
+
+// Simulation::on_attempt: every attempt, accepted or rejected, with the error the
+// controller judged, max(rms, largest / cap) of the particles' errors it reports; only
+// the moving pair can hold the steps; and listening changes nothing.
+TEST_CASE("on_attempt reports every attempt with the particle errors the controller judged") {
+  bem::Problem p = free_pair(0.6, true);
+  for (int i = 0; i < 18; ++i)
+    p.particles.push_back(
+        {.x = 30.0 * (1 + i % 6), .y = 30.0 * (i / 6 - 1), .radius = 1, .mu_r = 100});
+  const DynamicsOptions o{.error_norm = dynamics::ErrorNorm::rms,
+                          .t_end = 4,
+                          .gap_min = 0.04,
+                          .tolerance = 1e-5,
+                          .error_cap = 1.5};
+  Simulation quiet(p, fast, o);
+  quiet.run();
+  Simulation s(p, fast, o);
+  long attempts = 0, accepted = 0, estimated = 0, held_by_pair = 0;
+  s.on_attempt([&](const Simulation::AttemptReport& r) {
+    ++attempts, accepted += r.accepted;
+    CHECK(r.t >= 0);
+    CHECK(r.h > 0);
+    CHECK(r.start.particles.size() == p.particles.size());
+    CHECK(r.velocities.size() == p.particles.size());
+    if (r.particle_errors.empty()) return;
+    ++estimated;
+    REQUIRE(r.particle_errors.size() == p.particles.size());
+    double squares = 0, largest = 0;
+    std::size_t worst = 0;
+    for (std::size_t k = 0; k < r.particle_errors.size(); ++k) {
+      squares += r.particle_errors[k] * r.particle_errors[k];
+      if (r.particle_errors[k] > largest) largest = r.particle_errors[k], worst = k;
+    }
+    const double judged =
+        std::max(std::sqrt(squares / double(r.particle_errors.size())), largest / o.error_cap);
+    CHECK(r.error == doctest::Approx(judged).epsilon(1e-12));
+    CHECK(r.accepted == (r.error <= o.tolerance));
+    held_by_pair += worst < 2;
+  });
+  s.run();
+  MESSAGE(attempts, " attempts, ", accepted, " accepted, ", estimated, " with an estimate");
+  CHECK(attempts == s.observables().step + s.observables().rejected);
+  CHECK(accepted == s.observables().step);
+  CHECK(estimated > 0);
+  CHECK(held_by_pair == estimated);
+  CHECK(s.problem().particles[0].x == quiet.problem().particles[0].x);
+  CHECK(s.observables().step == quiet.observables().step);
+}
