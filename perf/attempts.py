@@ -11,9 +11,10 @@ so this says
   (touching a neighbour or a wall, closing in on one, elsewhere);
 - the ceiling of any scheme that took the N worst particles out of the step's error
   control (a multirate or a local implicit step for them): the step the controller would
-  then allow, max(rms, e_{N+1} / cap) instead of max(rms, e1 / cap), as a factor on h
-  (the local error goes as h^3; the rms is kept whole, so the factor is an upper bound
-  on the error side and says nothing of stability).
+  then allow, judged by max(rms_without_N, e_{N+1} / cap) instead of max(rms, e1 / cap)
+  (rms_without_N: the rms over the other particles), as a factor on h, the local error
+  going as h^3. It is the error side only: it says nothing of stability, nor of what
+  the N particles would cost.
 """
 import csv
 import statistics
@@ -59,13 +60,11 @@ def main():
     print(f"  its speed: median {statistics.median(speeds):.2f} R/tau, largest {max(speeds):.2f}")
     print("step factor with the N worst particles out of the error control "
           "(median [range] over the attempts):")
-    for N, rank in [(1, "e2"), (2, "e3"), (4, "e5"), (9, "e10"), (19, "e20"), (49, "e50"),
-                    (99, "e100")]:
+    for N in (1, 2, 4, 9, 19, 49, 99):
         factors = []
         for r in rows:
-            rms = float(r["rms"])
-            now = max(rms, float(r["e1"]) / cap)
-            without = max(rms, float(r[rank]) / cap)
+            now = max(float(r["rms"]), float(r["e1"]) / cap)
+            without = max(float(r[f"rms_without_{N}"]), float(r[f"e{N + 1}"]) / cap)
             factors.append((now / without) ** (1 / 3))
         print(f"  N = {N:3d}: x{statistics.median(factors):.2f} "
               f"[{min(factors):.2f}-{max(factors):.2f}]")

@@ -119,31 +119,39 @@ int main(int argc, char** argv) {
                   k.err_last}});
   }
   std::ofstream attempts;
+  // e<n>: the n-th largest particle error; rms_without_<n>: the rms over all but the n
+  // largest (so that rms_without_<n> and e<n+1> judge a step without those n).
+  static constexpr std::size_t ranks[] = {1, 2, 3, 5, 10, 20, 50, 100},
+                               without[] = {1, 2, 4, 9, 19, 49, 99};
+  const double touching = mrf::dynamics::contact_gap(0.04, tolerance);
   if (!attempts_file.empty()) {
     attempts.open(attempts_file);
     if (!attempts) {
       std::cerr << "cannot write " << attempts_file << '\n';
       return 1;
     }
-    attempts << "t,h,integrator,accepted,error,rms,e1,e2,e3,e5,e10,e20,e50,e100,"
-                "worst,worst_speed,worst_gap,worst_neighbour,worst_closing,worst_touching\n";
+    attempts << "t,h,integrator,accepted,error,rms";
+    for (std::size_t n : ranks) attempts << ",e" << n;
+    for (std::size_t n : without) attempts << ",rms_without_" << n;
+    attempts << ",worst,worst_speed,worst_gap,worst_neighbour,worst_closing,worst_touching\n";
     attempts.precision(9);
-    const double touching = mrf::dynamics::contact_gap(0.04, tolerance);
     sim.on_attempt([&](const mrf::dynamics::Simulation::AttemptReport& r) {
       attempts << r.t << ',' << r.h << ',' << (r.stabilized ? "rkc2" : "bs3") << ','
                << int(r.accepted) << ',' << r.error;
       const auto& e = r.particle_errors;
       if (e.empty()) {
-        attempts << std::string(15, ',') << '\n';
+        attempts << std::string(1 + std::size(ranks) + std::size(without) + 6, ',') << '\n';
         return;
       }
       std::vector<double> sorted(e.begin(), e.end());
       std::sort(sorted.begin(), sorted.end(), std::greater<>());
-      double squares = 0;
-      for (double x : e) squares += x * x;
-      attempts << ',' << std::sqrt(squares / double(e.size()));
-      for (std::size_t rank : {1, 2, 3, 5, 10, 20, 50, 100})
-        attempts << ',' << (rank <= sorted.size() ? sorted[rank - 1] : 0.0);
+      std::vector<double> tail(sorted.size() + 1, 0.0);  // squares summed from rank n on
+      for (std::size_t n = sorted.size(); n-- > 0;) tail[n] = tail[n + 1] + sorted[n] * sorted[n];
+      const std::size_t M = sorted.size();
+      attempts << ',' << std::sqrt(tail[0] / double(M));
+      for (std::size_t n : ranks) attempts << ',' << (n <= M ? sorted[n - 1] : 0.0);
+      for (std::size_t n : without)
+        attempts << ',' << (n < M ? std::sqrt(tail[n] / double(M - n)) : 0.0);
       // The worst particle's nearest surface: another particle's (the speed at which
       // they close in) or a wall's (-1).
       const auto& P = r.start.particles;
