@@ -1,3 +1,4 @@
+#include <algorithm>
 #include <cmath>
 #include <mrfluid/bem/gauss_legendre.hpp>
 #include <mrfluid/bem/layer_weights.hpp>
@@ -300,20 +301,68 @@ void point_weights(std::span<const complex> nodes, std::span<const double> ds,
 
 namespace mrf::bem {
 
+namespace {
+
+// The circulant weights of a circle's own n equispaced nodes, by offset d = 0 .. n - 1:
+// cot(pi d / n) (0 at d = 0), and 1 / (n tan(pi (n - d) / n)) where n - d is odd (else 0).
+// Kept per node count and thread: a solve asks for the same few counts once per particle,
+// and the tangents were a third of circle_point_self_sum.
+struct CirculantTables {
+  std::vector<double> cot, odd;
+};
+const CirculantTables& circulant_tables(std::size_t n) {
+  thread_local std::vector<CirculantTables> tables;
+  if (tables.size() <= n) tables.resize(n + 1);
+  CirculantTables& t = tables[n];
+  if (t.cot.empty()) {
+    t.cot.assign(n, 0.0), t.odd.assign(n, 0.0);
+    for (std::size_t d = 1; d < n; ++d) {
+      t.cot[d] = 1 / std::tan(std::numbers::pi * double(d) / double(n));
+      if ((n - d) % 2)
+        t.odd[d] = 1 / (double(n) * std::tan(std::numbers::pi * double(n - d) / double(n)));
+    }
+  }
+  return t;
+}
+
+// out[t] = sum_{d=1}^{n-1} w[d] eta[(t + d) mod n], on eta laid out twice (no index
+// wraps), in four interleaved partial sums: one chain of adds waits on each add.
+void circulant_sums(std::span<const double> w, std::span<const double> eta, double* out) {
+  const std::size_t n = eta.size();
+  thread_local std::vector<double> twice;
+  twice.resize(2 * n);
+  std::copy(eta.begin(), eta.end(), twice.begin());
+  std::copy(eta.begin(), eta.end(), twice.begin() + std::ptrdiff_t(n));
+  const double* __restrict wd = w.data();
+  for (std::size_t t = 0; t < n; ++t) {
+    const double* __restrict e = twice.data() + t;
+    double s0 = 0, s1 = 0, s2 = 0, s3 = 0;
+    std::size_t d = 1;
+    for (; d + 3 < n; d += 4) {
+      s0 += wd[d] * e[d], s1 += wd[d + 1] * e[d + 1];
+      s2 += wd[d + 2] * e[d + 2], s3 += wd[d + 3] * e[d + 3];
+    }
+    for (; d < n; ++d) s0 += wd[d] * e[d];
+    out[t] = (s0 + s1) + (s2 + s3);
+  }
+}
+
+}  // namespace
+
 void circle_self_gradient(double theta0, std::span<const double> eta, std::span<complex> grad) {
   const int n = int(eta.size());
   double mean = 0;
   for (double e : eta) mean += e;
   mean /= n;
   // Circulant kernel of the tangential part: (1/n) sum_{m=1}^{M-1} sin(2 pi m d / n),
-  // which sums to cot(pi d / n) / n for odd d and to 0 for even d (M = n / 2).
-  std::vector<double> K(n, 0.0);
-  for (int d = 1; d < n; d += 2) K[d] = 1 / (n * std::tan(std::numbers::pi * d / n));
+  // which sums to cot(pi d / n) / n for odd d and to 0 for even d (M = n / 2), applied
+  // as T_t = sum_j K[(t - j) mod n] eta_j = sum_d K[n - d] eta[(t + d) mod n].
+  thread_local std::vector<double> T;
+  T.resize(std::size_t(n));
+  circulant_sums(circulant_tables(std::size_t(n)).odd, eta, T.data());
   for (int t = 0; t < n; ++t) {
-    double T = 0;
-    for (int j = 0; j < n; ++j) T += K[(t - j + n) % n] * eta[j];
     const complex nu = std::polar(1.0, theta0 + 2 * std::numbers::pi * t / n);
-    grad[t] = nu * (0.5 * mean) + complex(0, 1) * nu * T;
+    grad[t] = nu * (0.5 * mean) + complex(0, 1) * nu * T[std::size_t(t)];
   }
 }
 
@@ -325,15 +374,13 @@ void circle_point_self_sum(std::span<const complex> unit, std::span<const double
   // z_t - z_j = R e_t (1 - w^(j - t)), w = e^{2 pi i / n}, and 1 / (1 - e^{i phi}) =
   // 1/2 + (i/2) cot(phi / 2): the sum is (e_t / n) ((S - eta_t) / 2 - (i/2) H_t) with
   // S the sum of eta and H_t = sum_{d != 0} eta_{t+d} cot(pi d / n).
-  std::vector<double> cot(n, 0.0);
-  for (std::size_t d = 1; d < n; ++d) cot[d] = 1 / std::tan(std::numbers::pi * double(d) / n);
+  thread_local std::vector<double> H;
+  H.resize(n);
+  circulant_sums(circulant_tables(n).cot, eta, H.data());
   double S = 0;
   for (double e : eta) S += e;
-  for (std::size_t t = 0; t < n; ++t) {
-    double H = 0;
-    for (std::size_t d = 1; d < n; ++d) H += eta[(t + d) % n] * cot[d];
-    grad[t] = unit[t] / double(n) * complex(0.5 * (S - eta[t]), -0.5 * H);
-  }
+  for (std::size_t t = 0; t < n; ++t)
+    grad[t] = unit[t] / double(n) * complex(0.5 * (S - eta[t]), -0.5 * H[t]);
 }
 
 }  // namespace mrf::bem

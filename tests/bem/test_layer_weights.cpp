@@ -161,33 +161,35 @@ TEST_CASE("circle_point_self_sum: the point sum of a circle's own nodes in close
 }
 
 TEST_CASE("circle_weights on a node: principal value, and the self gradient formula") {
-  const int n = 16;
-  const double R = 0.8;
-  std::vector<double> eta(n);
-  for (int j = 0; j < n; ++j)
-    eta[j] = std::cos(3 * 2 * pi * j / n) + 0.4 * std::sin(2 * pi * j / n);
-  std::vector<complex> self(n);
-  circle_self_gradient(0.0, eta, self);
-  for (int t = 0; t < n; ++t) {
-    std::vector<double> pot(n);
-    std::vector<complex> grad(n);
-    const complex z = R * std::polar(1.0, 2 * pi * t / n);
-    circle_weights(0.0, R, 0.0, n, z, t, pot, grad);
-    complex g = 0;
-    for (int j = 0; j < n; ++j) g += grad[j] * eta[j];
-    CHECK(std::abs(g - self[t]) < 1e-12);
-    // Principal value = average of the two one-sided limits (approached along the normal).
-    const complex nu = std::polar(1.0, 2 * pi * t / n);
-    complex gi = 0, go = 0;
-    std::vector<double> p2(n);
-    std::vector<complex> g2(n);
-    circle_weights(0.0, R, 0.0, n, z * (1 + 1e-9), -1, p2, g2);
-    for (int j = 0; j < n; ++j) go += g2[j] * eta[j];
-    circle_weights(0.0, R, 0.0, n, z * (1 - 1e-9), -1, p2, g2);
-    for (int j = 0; j < n; ++j) gi += g2[j] * eta[j];
-    CHECK(std::abs(0.5 * (gi + go) - g) < 1e-6);
-    // The jump of the normal derivative is the density (SPEC §2.1).
-    CHECK(((go - gi) * std::conj(nu)).real() == doctest::Approx(eta[t]).epsilon(1e-6));
+  for (int n : {16, 18, 72}) {  // 18, 72: the circulant's four-way sums and their tail
+    CAPTURE(n);
+    const double R = 0.8;
+    std::vector<double> eta(n);
+    for (int j = 0; j < n; ++j)
+      eta[j] = std::cos(3 * 2 * pi * j / n) + 0.4 * std::sin(2 * pi * j / n);
+    std::vector<complex> self(n);
+    circle_self_gradient(0.0, eta, self);
+    for (int t = 0; t < n; ++t) {
+      std::vector<double> pot(n);
+      std::vector<complex> grad(n);
+      const complex z = R * std::polar(1.0, 2 * pi * t / n);
+      circle_weights(0.0, R, 0.0, n, z, t, pot, grad);
+      complex g = 0;
+      for (int j = 0; j < n; ++j) g += grad[j] * eta[j];
+      CHECK(std::abs(g - self[t]) < 1e-12);
+      // Principal value = average of the two one-sided limits (approached along the normal).
+      const complex nu = std::polar(1.0, 2 * pi * t / n);
+      complex gi = 0, go = 0;
+      std::vector<double> p2(n);
+      std::vector<complex> g2(n);
+      circle_weights(0.0, R, 0.0, n, z * (1 + 1e-9), -1, p2, g2);
+      for (int j = 0; j < n; ++j) go += g2[j] * eta[j];
+      circle_weights(0.0, R, 0.0, n, z * (1 - 1e-9), -1, p2, g2);
+      for (int j = 0; j < n; ++j) gi += g2[j] * eta[j];
+      CHECK(std::abs(0.5 * (gi + go) - g) < 1e-6);
+      // The jump of the normal derivative is the density (SPEC §2.1).
+      CHECK(((go - gi) * std::conj(nu)).real() == doctest::Approx(eta[t]).epsilon(1e-6));
+    }
   }
 }
 
