@@ -1,6 +1,6 @@
 find_package(Eigen3 REQUIRED NO_MODULE)
 
-add_library(mrfluid_dynamics contact_projection.cpp forces.cpp placement.cpp rkc.cpp simulation.cpp
+add_library(mrfluid_dynamics contact_projection.cpp forces.cpp placement.cpp rkc.cpp simulation.cpp stiffness_estimate.cpp
                              relaxation_fit.cpp)
 add_library(mrfluid::dynamics ALIAS mrfluid_dynamics)
 set_target_properties(mrfluid_dynamics PROPERTIES EXPORT_NAME dynamics OUTPUT_NAME mrfluid_dynamics)

@@ -9,9 +9,11 @@ namespace mrf::dynamics {
 // 1997, section 2): b_j = T_j''(w0) / T_j'(w0)^2 (b_0 = b_1 = b_2), a_j = 1 - b_j T_j(w0),
 // w1 = T_s'(w0) / T_s''(w0). The stability polynomial is a_s + b_s T_s(w0 + w1 z), which
 // stays within [-1, 1] while w0 + w1 z >= -1.
-RkcScheme rkc2(int s) {
+RkcScheme rkc2(int s, double damping) {
   if (s < 2) throw std::invalid_argument("rkc2: " + std::to_string(s) + " stages (at least 2)");
-  const double w0 = 1 + 2.0 / (13.0 * s * s);
+  if (!(damping > 0))
+    throw std::invalid_argument("rkc2: damping " + std::to_string(damping) + " (must be > 0)");
+  const double w0 = 1 + damping / (double(s) * s);
   std::vector<double> T(s + 1), dT(s + 1), d2T(s + 1);
   T[0] = 1, T[1] = w0, dT[0] = 0, dT[1] = 1, d2T[0] = 0, d2T[1] = 0;
   for (int j = 2; j <= s; ++j) {
@@ -41,12 +43,12 @@ RkcScheme rkc2(int s) {
   return r;
 }
 
-int rkc2_stages(double h_rho) {
-  // beta(s) ~ 0.65 (s^2 - 1) (Verwer et al. 2004: s = 1 + sqrt(1 + 1.54 h rho)); check the
-  // exact interval from the coefficients so that the bound holds.
+int rkc2_stages(double h_rho, double damping) {
+  // beta(s) ~ 0.65 (s^2 - 1) at the standard damping (Verwer et al. 2004: s = 1 + sqrt(1 +
+  // 1.54 h rho)), less with more; the exact interval from the coefficients decides.
   int s = std::max(2, int(std::ceil(std::sqrt(1 + 1.54 * std::max(h_rho, 0.0)))));
-  while (rkc2(s).beta < h_rho) ++s;
-  while (s > 2 && rkc2(s - 1).beta >= h_rho) --s;
+  while (rkc2(s, damping).beta < h_rho) ++s;
+  while (s > 2 && rkc2(s - 1, damping).beta >= h_rho) --s;
   return s;
 }
 

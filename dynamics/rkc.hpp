@@ -27,11 +27,17 @@ struct RkcScheme {
   std::vector<RkcStage> stages;
 };
 
-/// The damped (epsilon = 2/13) second-order scheme with s >= 2 stages; beta ~ 0.65 s^2.
-RkcScheme rkc2(int s);
+/// The damping epsilon of Sommeijer et al. (w0 = 1 + epsilon / s^2): beta ~ 0.65 s^2, and
+/// |R(z)| reaches 0.95 across the interval.
+inline constexpr double rkc2_standard_damping = 2.0 / 13;
+
+/// The second-order scheme with s >= 2 stages and damping epsilon > 0. More damping
+/// shortens the interval (beta ~ 0.53 s^2 at epsilon = 2) and damps the stiff modes in it
+/// more (|R(z)| within 0.62 on [-beta, -beta / 10] at epsilon = 2 and s >= 5).
+RkcScheme rkc2(int s, double damping = rkc2_standard_damping);
 
 /// The fewest stages (>= 2) whose interval holds h rho (rho: spectral radius bound).
-int rkc2_stages(double h_rho);
+int rkc2_stages(double h_rho, double damping = rkc2_standard_damping);
 
 /// The local error estimate of the scheme (Sommeijer et al. 1997, eq. 2.7), per component:
 /// 0.8 (y0 - y1) + 0.4 h (f0 + f1), f1 = f(y1).

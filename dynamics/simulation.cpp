@@ -8,6 +8,7 @@
 #include <mrfluid/dynamics/forces.hpp>
 #include <mrfluid/dynamics/rkc.hpp>
 #include <mrfluid/dynamics/simulation.hpp>
+#include <mrfluid/dynamics/stiffness_estimate.hpp>
 #include <stdexcept>
 
 namespace mrf::dynamics {
@@ -259,7 +260,7 @@ struct Simulation::Impl {
   // RKC2 with s stages (dynamics/rkc.hpp). Each stage's solve starts from the stage
   // before it, extrapolated in the stages' times c_j from the two before.
   Attempt attempt_rkc2(double h, const std::vector<Vec2>& f0, int s) const {
-    const RkcScheme scheme = rkc2(s);
+    const RkcScheme scheme = rkc2(s, rkc_damping);
     const std::size_t M = problem.particles.size();
     const std::vector<Vec2> y0 = centres(problem);
     std::vector<Vec2> y_jm2(M), y_jm1(M), y_j(M);
@@ -297,8 +298,9 @@ struct Simulation::Impl {
     Attempt a = end_of_step(at(y_jm1), *from, earlier, c);
     if (a.cause) return a;
     // As for Bogacki-Shampine: the last two stages' difference measures the stiffest
-    // mode the step excited, which a power iteration on finite differences of 0.01 R can
-    // miss (a 6-particle chain: 14 / tau estimated, RKC2 held at 22 / tau).
+    // mode the step excited, which a linear estimate on finite differences of 0.01 R can
+    // miss (a 6-particle chain: the power iteration of 2026-12-21 found 14 / tau, RKC2 was
+    // held at 22 / tau).
     a.stiffness = stage_stiffness(from->v, a.end.v, y_jm2, y_jm1);
     a.beta = scheme.beta;
     ErrorEstimate err(opt.error_norm, opt.error_cap, attempt_hook ? &a.particle_errors : nullptr);
@@ -308,57 +310,18 @@ struct Simulation::Impl {
     return judged(std::move(a), err.value());
   }
 
-  // The spectral radius of the projected right-hand side's Jacobian at the step's start
-  // (its stable part: the most negative eigenvalue), by power iteration on finite
-  // differences, each one solve, started from the last estimate's mode, with a margin of
-  // rho_margin (Sommeijer et al. 1997), and no lower than `floor`. The displacement is
-  // 0.01 R at most: large against the solves' noise (accuracy x |F|, F up to a few
-  // hundred in chains), small against gap_min.
-  //
-  // A dominant eigenvalue may be positive: a pair about to close, whose approach speeds
-  // up as the gap shrinks. That mode limits accuracy, not stability, so the iteration is
-  // then shifted by it to find the most negative one.
-  double power_iteration(const std::vector<Vec2>& f0, std::vector<Vec2>& u, double shift,
-                         double& rayleigh) const {
-    const std::size_t M = problem.particles.size();
-    // The extreme eigenvalues often come as a pair of either sign and near magnitude (a
-    // chain's zig-zag against a pair about to close), between which the iterates swing:
-    // converged when every second iterate agrees, and the larger of the last two kept.
-    double lambda = 0, lambda_1 = 0, lambda_2 = 0, delta = 1e-2;
-    for (int it = 0; it < 12; ++it) {
-      double umax = 0;
-      for (const auto& x : u) umax = std::max(umax, std::hypot(x[0], x[1]));
-      if (!(umax > 0)) {  // no motion at all: any direction
-        for (std::size_t k = 0; k < M; ++k) u[k] = {1.0 + double(k % 3), 1.0 - double(k % 2)};
-        umax = 3;
-      }
-      std::vector<Vec2> d(M);
-      double dd = 0, du = 0;
-      for (std::size_t k = 0; k < M; ++k) d[k] = {delta * u[k][0] / umax, delta * u[k][1] / umax};
-      const Evaluation e = evaluate(moved(problem, 1, {{1, &d}}), current, false);
-      if (!e.ok) {
-        delta /= 2;
-        continue;
-      }
-      ++work.stiffness_solves;
-      double uu = 0;
-      for (std::size_t k = 0; k < M; ++k) {
-        u[k] = {e.v[k][0] - f0[k][0] - shift * d[k][0], e.v[k][1] - f0[k][1] - shift * d[k][1]};
-        dd += d[k][0] * d[k][0] + d[k][1] * d[k][1];
-        du += d[k][0] * u[k][0] + d[k][1] * u[k][1];
-        uu += u[k][0] * u[k][0] + u[k][1] * u[k][1];
-      }
-      lambda_2 = lambda_1, lambda_1 = lambda, lambda = std::sqrt(uu / dd);
-      rayleigh = du / dd;
-      if (it >= 2 && std::abs(lambda - lambda_2) <= 0.05 * lambda) break;
-    }
-    return std::max(lambda, lambda_1);
-  }
   Stiffness stiff;
   static constexpr long rho_every = 25;      // steps between estimates (Sommeijer et al.)
   static constexpr double rho_margin = 1.2;  // on every estimate
-  static constexpr int max_stages = 64;      // beta = 2.7e3: longer steps are cut
-  static constexpr double bs3_limit = 2.5;   // Bogacki-Shampine's interval: [-2.51, 0]
+  static constexpr int max_estimate_solves = 12;
+  static constexpr int max_stages = 64;  // beta = 2.2e3 at rkc_damping: longer steps are cut
+  // RKC2's damping (dynamics/rkc.hpp): more than Sommeijer et al.'s 2/13. Late in a run the
+  // steps are held by the error estimates of a few particles in contact, moving at
+  // 0.02 R/tau: stiff modes near their quasi-static positions, which the standard
+  // polynomial (|R| up to 0.95 across its interval) leaves nearly undamped from step to
+  // step. perf/RESULTS.md, "RKC2's damping".
+  static constexpr double rkc_damping = 2.0;
+  static constexpr double bs3_limit = 2.5;  // Bogacki-Shampine's interval: [-2.51, 0]
   static constexpr long stiff_steps_to_switch = 5;
 
   // Whether this attempt takes RKC2, and its step h (which may change): Bogacki-Shampine
@@ -376,12 +339,12 @@ struct Simulation::Impl {
     }
     stiff.stabilized = true;
     if (stiff.rho_step < 0 || step - stiff.rho_step >= rho_every) estimate_rho(f0, 0);
-    h = std::min(h, rkc2(max_stages).beta / stiff.rho);
+    h = std::min(h, rkc2(max_stages, rkc_damping).beta / stiff.rho);
     // Not back before rho_every steps: the first RKC2 steps are short while they damp
     // the zig-zag that Bogacki-Shampine left at its stability limit (+-0.017 R in the
     // seed's 10 % case at 142 tau), then grow ~1.3-fold a step.
     if (opt.integrator == Integrator::adaptive && step - stiff.switched_step >= rho_every) {
-      const double cost_rkc2 = rkc2_stages(h * stiff.rho) / h;
+      const double cost_rkc2 = rkc2_stages(h * stiff.rho, rkc_damping) / h;
       const double cost_bs3 = 3 / std::min(2 * h, bs3_limit / stiff.rho);
       if (cost_bs3 < 0.8 * cost_rkc2) {
         stiff.stabilized = false;
@@ -409,19 +372,44 @@ struct Simulation::Impl {
     stiff.rho = was_rejected ? std::min(4 * stiff.rho, raised) : raised;
   }
 
+  // The spectral radius of the projected right-hand side's Jacobian at the step's start
+  // (its stable part: eigenvalues of negative real part), from a few Arnoldi steps on
+  // finite differences, each one solve, started from the last estimate's mode, with a
+  // margin of rho_margin (Sommeijer et al. 1997), and no lower than `floor`. The
+  // displacement is 0.01 R at most: large against the solves' noise (accuracy x |F|, F up
+  // to a few hundred in chains), small against gap_min; halved where it is inadmissible.
+  // A positive eigenvalue (a pair about to close, whose approach speeds up as the gap
+  // shrinks) limits accuracy, not stability, and is left to the error control.
   void estimate_rho(const std::vector<Vec2>& f0, double floor) {
     const std::size_t M = problem.particles.size();
-    std::vector<Vec2> u = stiff.mode.size() == M ? stiff.mode : f0;
-    double rayleigh = 0;
-    const double top = power_iteration(f0, u, 0, rayleigh);
-    double stable = top;
-    if (rayleigh > 0.5 * top) {  // positive: shift it away
-      std::vector<Vec2> w = u;
-      const double most_negative = top - power_iteration(f0, w, top, rayleigh);
-      stable = std::max(-most_negative, 0.0);
+    const std::vector<Vec2>& from = stiff.mode.size() == M ? stiff.mode : f0;
+    std::vector<double> from_mode(2 * M);
+    for (std::size_t k = 0; k < M; ++k)
+      from_mode[2 * k] = from[k][0], from_mode[2 * k + 1] = from[k][1];
+    double delta = 1e-2;
+    const JacobianProduct product = [&](std::span<const double> v, std::span<double> out) {
+      double vmax = 0;
+      for (std::size_t k = 0; k < M; ++k) vmax = std::max(vmax, std::hypot(v[2 * k], v[2 * k + 1]));
+      if (!(vmax > 0)) return false;
+      for (int attempt = 0; attempt < 4; ++attempt, delta /= 2) {
+        const double s = delta / vmax;
+        std::vector<Vec2> d(M);
+        for (std::size_t k = 0; k < M; ++k) d[k] = {s * v[2 * k], s * v[2 * k + 1]};
+        const Evaluation e = evaluate(moved(problem, 1, {{1, &d}}), current, false);
+        if (!e.ok) continue;
+        ++work.stiffness_solves;
+        for (std::size_t k = 0; k < M; ++k)
+          for (int c = 0; c < 2; ++c) out[2 * k + c] = (e.v[k][c] - f0[k][c]) / s;
+        return true;
+      }
+      return false;
+    };
+    const StiffnessEstimate est = arnoldi_stiffness(product, from_mode, max_estimate_solves, 0.05);
+    stiff.rho = std::max({rho_margin * est.stable, floor, 1e-9});
+    if (est.mode.size() == 2 * M) {
+      stiff.mode.resize(M);
+      for (std::size_t k = 0; k < M; ++k) stiff.mode[k] = {est.mode[2 * k], est.mode[2 * k + 1]};
     }
-    stiff.rho = std::max({rho_margin * stable, floor, 1e-9});
-    stiff.mode = std::move(u);
     stiff.rho_step = step;
   }
 
@@ -518,8 +506,9 @@ const Observables& Simulation::step() {
     const double h_asked = h;
     const bool stabilized = m.stabilized_step(h, k1);
     if (h != h_asked) contacts_for(h);
-    Impl::Attempt a = stabilized ? m.attempt_rkc2(h, k1, rkc2_stages(h * m.stiff.rho))
-                                 : m.attempt_bogacki_shampine(h, k1);
+    Impl::Attempt a = stabilized
+                          ? m.attempt_rkc2(h, k1, rkc2_stages(h * m.stiff.rho, Impl::rkc_damping))
+                          : m.attempt_bogacki_shampine(h, k1);
     if (m.attempt_hook)
       m.attempt_hook({m.t, h, stabilized, !a.cause, a.err, a.particle_errors, m.problem, k1});
     if (a.cause) {
@@ -533,7 +522,7 @@ const Observables& Simulation::step() {
       continue;
     }
     if (!stabilized && o.integrator == Integrator::adaptive) {
-      // At its stability limit: the first power iteration starts from the stiff mode.
+      // At its stability limit: the first stiffness estimate starts from the stiff mode.
       // The last two stages show the stiffest mode only in the steps that excite it: in
       // the seed's 30 % case at 57 tau (rho 160-260 / tau, steps of 0.013-0.02 tau) one
       // step in three, so that no five in a row ever handed over to RKC2, which went

@@ -87,7 +87,7 @@ struct Stiffness {
   long rho_step = -1;           ///< the step it was estimated at (-1: none yet)
   long stiff_steps = 0;         ///< Bogacki-Shampine steps in a row at its stability limit
   long switched_step = 0;       ///< the step RKC2 took over at
-  std::vector<bem::Vec2> mode;  ///< the last power iteration's vector
+  std::vector<bem::Vec2> mode;  ///< the last estimate's Ritz vector (or stiff stage difference)
   /// The last accepted RKC2 step and its error estimate (0: none since the hand-over),
   /// for the predictive step-size controller.
   double h_last = 0, err_last = 0;

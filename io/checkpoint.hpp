@@ -36,7 +36,7 @@ struct Checkpoint {
     bool stabilized = false;  ///< stepping with RKC2
     double rho = 0;           ///< spectral radius bound, 1/tau
     long rho_step = -1, stiff_steps = 0, switched_step = 0;
-    std::vector<Vec2> mode;           ///< empty or N: the last power iteration's vector
+    std::vector<Vec2> mode;           ///< empty or N: the last stiffness estimate's start vector
     double h_last = 0, err_last = 0;  ///< the last RKC2 step and its error estimate
   } stiffness;
 

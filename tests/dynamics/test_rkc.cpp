@@ -1,7 +1,8 @@
 // The RKC2 scheme (dynamics/rkc.hpp) on ODEs with known solutions: its stability
 // polynomial stays within [-1, 1] on [-beta, 0] and leaves it within 1.2 beta, beta grows as
 // s^2, the stage times end at 1, and the order measured on a smooth problem is 2, also
-// with stiff components far outside any classical method's stability interval.
+// with stiff components far outside any classical method's stability interval; with more
+// damping, the stiff modes inside the interval are damped more.
 #include <doctest/doctest.h>
 
 #include <cmath>
@@ -61,6 +62,44 @@ TEST_CASE("RKC2: stable on [-beta, 0], beta ~ 0.65 s^2, unstable beyond; stage t
     CHECK(rkc2(s).beta >= hr);
     if (s > 2) CHECK(rkc2(s - 1).beta < hr);
   }
+}
+
+TEST_CASE("RKC2 with more damping: a shorter interval, the stiff modes in it damped more") {
+  for (double damping : {2.0, 4.0}) {
+    for (int s : {3, 5, 8, 13, 21, 40}) {
+      CAPTURE(damping);
+      CAPTURE(s);
+      const RkcScheme standard = rkc2(s), r = rkc2(s, damping);
+      CHECK(r.stages.back().c == doctest::Approx(1).epsilon(1e-12));
+      CHECK(r.beta < standard.beta);
+      CHECK(r.beta > 0.6 * standard.beta);  // at most 1/sqrt(0.6) = 1.3 times the stages
+      // Stable on [-beta, 0]; on [-beta, -beta/10] the standard polynomial reaches 0.95,
+      // the damped one much less.
+      double worst = 0, worst_inside = 0, standard_inside = 0;
+      for (int i = 0; i <= 2000; ++i) {
+        const double z = -r.beta * i / 2000;
+        const double a = std::abs(amplification(r, z));
+        worst = std::max(worst, a);
+        if (i >= 200) {
+          worst_inside = std::max(worst_inside, a);
+          standard_inside = std::max(standard_inside, std::abs(amplification(standard, z)));
+        }
+      }
+      CHECK(worst <= 1 + 1e-9);
+      CHECK(standard_inside > 0.9);
+      // (At 3 stages -beta/10 is -0.3 or so, where any second-order R is near e^z = 0.74.)
+      if (s >= 5) CHECK(worst_inside < (damping < 3 ? 0.62 : 0.46));
+      CHECK(std::abs(amplification(r, -1.5 * r.beta)) > 1.0);
+      const double z = 1e-3;  // second order whatever the damping
+      CHECK(std::abs(amplification(r, z) - (1 + z + z * z / 2)) < 10 * z * z * z);
+    }
+    for (double hr : {1.0, 10.0, 100.0, 1000.0}) {
+      const int s = mrf::dynamics::rkc2_stages(hr, damping);
+      CHECK(rkc2(s, damping).beta >= hr);
+      if (s > 2) CHECK(rkc2(s - 1, damping).beta < hr);
+    }
+  }
+  CHECK_THROWS(rkc2(5, 0.0));
 }
 
 TEST_CASE("RKC2 converges at order 2, with a stiff component (h lambda = -500) too") {
