@@ -19,11 +19,11 @@ double dot(std::span<const double> a, std::span<const double> b) {
       [](double x, double y) { return x + y; });
 }
 
-namespace {
-
 double norm(std::span<const double> a) {
   return std::sqrt(dot(a, a));
 }
+
+namespace {
 
 void axpy(double alpha, std::span<const double> x, std::span<double> y) {
   for (std::size_t i = 0; i < x.size(); ++i) y[i] += alpha * x[i];
@@ -34,12 +34,12 @@ void axpy(double alpha, std::span<const double> x, std::span<double> y) {
 // of the thread count.
 constexpr std::size_t gs_block = 2048;
 
-// w -= V[0..k] h with h = V[0..k]^T w, twice ("twice is enough", Giraud, Langou &
-// Rozloznik 2005): classical Gram-Schmidt, repeated for the loss of orthogonality that
+}  // namespace
+
+// Classical Gram-Schmidt, repeated for the loss of orthogonality that
 // high-contrast, near-contact systems provoke, is as orthogonal as modified
 // Gram-Schmidt repeated and reads the basis in four sweeps per iteration instead of
 // 4(k + 1) sweeps of dot products and updates, each a reduction of its own.
-// Adds the coefficients of both passes to h.
 void orthogonalise(const std::vector<std::vector<double>>& V, int k, std::span<double> w,
                    std::span<double> h) {
   const std::size_t n = w.size(), blocks = (n + gs_block - 1) / gs_block;
@@ -69,6 +69,8 @@ void orthogonalise(const std::vector<std::vector<double>>& V, int k, std::span<d
     for (std::size_t i = 0; i < cols; ++i) h[i] += c[i];
   }
 }
+
+namespace {
 
 // The Krylov vectors and work vectors of a solve, kept per thread for the next one: a
 // time step makes thousands of solves of the same size, and fresh vectors cost a

@@ -2,16 +2,13 @@
 #include <algorithm>
 #include <cmath>
 #include <complex>
+#include <mrfluid/bem/gmres.hpp>
 #include <mrfluid/dynamics/stiffness_estimate.hpp>
 
 namespace mrf::dynamics {
 namespace {
 
-double norm(std::span<const double> v) {
-  double s = 0;
-  for (double x : v) s += x * x;
-  return std::sqrt(s);
-}
+using bem::norm;
 
 // The stable Ritz pair of the leading j x j block of the Hessenberg matrix: |theta| of
 // the largest magnitude with Re theta < 0, its eigenvector's last component's modulus
@@ -63,15 +60,11 @@ StiffnessEstimate arnoldi_stiffness(const JacobianProduct& product, std::span<co
   while (j < m) {
     if (!product(V[j], w)) break;
     ++out.products;
-    // Modified Gram-Schmidt, twice: the basis stays orthogonal to round-off whatever the
-    // products' noise (Giraud et al. 2005).
-    for (int pass = 0; pass < 2; ++pass)
-      for (int i = 0; i <= j; ++i) {
-        double c = 0;
-        for (std::size_t k = 0; k < n; ++k) c += V[i][k] * w[k];
-        for (std::size_t k = 0; k < n; ++k) w[k] -= c * V[i][k];
-        H(i, j) += c;
-      }
+    // GMRES's Gram-Schmidt, twice: the basis stays orthogonal to round-off whatever the
+    // products' noise.
+    std::vector<double> column(j + 1, 0.0);
+    bem::orthogonalise(V, j, w, column);
+    for (int i = 0; i <= j; ++i) H(i, j) = column[i];
     const double beta = norm(w);
     H(j + 1, j) = beta;
     ++j;
