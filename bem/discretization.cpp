@@ -168,14 +168,14 @@ BoundaryMesh discretize(const Problem& problem, const SolverOptions& options) {
       const double rho_b = std::pow(eps, -1.0 / q);
       kappa = 4 / (rho_b - 1 / rho_b);
       max_len = std::min(8.0, 0.5 * std::min(Lx, Ly));
-      // Towards the corners the wall density may hold an r^(2/3) singularity, which
-      // panels of length eps^1.5 would resolve to eps. The unknowns carry only what the
-      // particles add (homogeneous wall data) and it is weak there: with no grading at
-      // all the forces of 341 particles, three of them 0.04 R from both walls of a
-      // corner, kept their errors at accuracies 1e-4 and 1e-6 against graded solves, and
-      // the flux mu_eff stayed within 2e-9 (perf/RESULTS.md). Half the levels are kept,
-      // eps^0.75: at 1e-3 the 341-particle walls need 2 900 nodes instead of 4 576.
-      corner_len = std::max(std::pow(eps, 0.75), 1e-11) * std::min(Lx, Ly);
+      // No grading towards the corners. The wall density may hold an r^(2/3) singularity
+      // there, but the unknowns carry only what the particles add (the wall data are
+      // homogeneous) and that part is weak: 170 and 341 particles, three of them 0.04 R
+      // from both walls of a corner, kept their force errors (corner particles included),
+      // mu_eff and iterations at 1e-3 and 1e-4 without it, and at 1e-6 before (perf/RESULTS.md,
+      // "The corners ungraded"); the eps^0.75 grading it replaces was 16 % of the 5 % case's
+      // unknowns. Panels near a corner are still refined for the particles near them.
+      corner_len = max_len;
     }
     const double min_len = panel ? h_panel : 0;
     // A particle at surface distance d allows panels of at least kappa d, and no panel
