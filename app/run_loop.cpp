@@ -127,7 +127,13 @@ std::unique_ptr<PreparedRun> prepare_resumed_run(SavedRun saved, const fs::path&
   const io::Case& c = run->c;
   run->sim = make_simulation(c, std::move(scheduler));
   try {
-    run->sim->restore(saved_state(checkpoint));
+    if (!run->sim->restore(saved_state(checkpoint)))
+      run->resume_warning =
+          (dir / "checkpoint.h5").string() +
+          ": its densities are not on the nodes this version discretizes its positions to (a "
+          "checkpoint of another engine version); continuing from its positions, time and "
+          "step size with a fresh solve, so the rest of the run matches an uninterrupted one "
+          "only to the solver's accuracy";
   } catch (const std::invalid_argument& e) {
     throw io::ConfigError((dir / "checkpoint.h5").string() + ": " + e.what());
   }
@@ -168,6 +174,7 @@ dynamics::Observables simulate(PreparedRun& run, spdlog::logger& log, const RunH
   record.observables_csv = dir / "observables.csv";  // read back for summary.json's fits
   log.info("mrfluid {} run: {}", MRFLUID_VERSION, describe(c));
   log.info("output in {}", dir.string());
+  if (!run.resume_warning.empty()) log.warn("{}", run.resume_warning);
 
   ObservablesCsv& csv = *run.csv;
   io::H5mdWriter& trajectory = *run.trajectory;

@@ -35,6 +35,10 @@ struct PreparedRun {
   RunTotals before;       ///< what the earlier parts of the run did; zero for a new run
   std::string case_file;  ///< absolute, for the checkpoints
   int threads = 0;        ///< as asked for (0: all cores), for summary.json
+  /// A resumed run whose checkpoint could not be continued exactly (its densities are
+  /// on another discretization: a checkpoint of another engine version): logged as a
+  /// warning when the run starts.
+  std::string resume_warning;
 };
 
 /// What a run's directory says about it: its checkpoint and the case it was run with.

@@ -606,7 +606,7 @@ State Simulation::state() const {
   return s;
 }
 
-void Simulation::restore(const State& s) {
+bool Simulation::restore(const State& s) {
   auto& m = *impl_;
   if (s.positions.size() != m.problem.particles.size())
     throw std::invalid_argument("restore: " + std::to_string(s.positions.size()) +
@@ -619,15 +619,16 @@ void Simulation::restore(const State& s) {
   m.contacts = find_contacts(m.problem, m.opt.gap_min, m.contact(), 0, {});
   // The saved densities are on the nodes this configuration discretizes to (the same
   // positions and solver options give the same mesh): the solve starts from them exactly.
+  // Another engine version may discretize the same configuration otherwise; its state is
+  // then continued from a fresh solve.
   Evaluation saved;
+  bool exact = true;
   if (!s.densities.empty()) {
     const bem::BoundaryMesh mesh = bem::discretize(m.problem, m.solver);
-    if (s.densities.size() != mesh.size())
-      throw std::invalid_argument(
-          "restore: " + std::to_string(s.densities.size()) + " saved densities for the " +
-          std::to_string(mesh.size()) +
-          " nodes of this configuration (were the solver options changed?)");
-    saved.field = bem::density_field(mesh, m.problem, s.densities);
+    if (s.densities.size() == mesh.size())
+      saved.field = bem::density_field(mesh, m.problem, s.densities);
+    else
+      exact = false;
   }
   m.current = m.evaluate(m.problem, saved, true);
   if (!m.current.ok)
@@ -635,13 +636,14 @@ void Simulation::restore(const State& s) {
   // The saved first stage makes the continued run take exactly the steps the
   // uninterrupted one would have; the saved densities, not those of this re-solve (which
   // may differ within the GMRES tolerance), start the next solves from the same guess.
-  if (s.velocities.size() == m.current.v_raw.size()) m.current.v_raw = s.velocities;
-  if (!s.densities.empty()) {
+  if (exact && s.velocities.size() == m.current.v_raw.size()) m.current.v_raw = s.velocities;
+  if (exact && !s.densities.empty()) {
     m.current.densities = s.densities;
     m.current.field = std::move(saved.field);
   }
   m.observe(0, m.problem);
   m.obs.dt = s.dt;
+  return exact;
 }
 
 }  // namespace mrf::dynamics

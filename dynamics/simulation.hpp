@@ -166,8 +166,13 @@ class Simulation {
   void on_attempt(std::function<void(const AttemptReport&)> hook);
 
   State state() const;
-  /// Continues from a saved state (positions, time, step size, last densities).
-  void restore(const State& state);
+  /// Continues from a saved state (positions, time, step size, last densities). Returns
+  /// whether the continuation is exact: false when the saved densities are not on the
+  /// nodes this configuration discretizes to (a state of another engine version, whose
+  /// discretization differed); the state's positions, time and step control are then
+  /// taken and its densities and first stage are solved afresh, so the continued run is
+  /// the uninterrupted one's only to the solver's accuracy.
+  bool restore(const State& state);
 
   struct Impl;
 

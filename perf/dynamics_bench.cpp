@@ -108,15 +108,18 @@ int main(int argc, char** argv) {
   if (!restore_state.empty()) {
     const auto c = mrf::io::read_checkpoint(restore_state);
     const auto& k = c.stiffness;
-    sim.restore({c.t,
-                 c.dt,
-                 c.step,
-                 c.rejected,
-                 c.positions,
-                 c.densities,
-                 c.velocities,
-                 {k.stabilized, k.rho, k.rho_step, k.stiff_steps, k.switched_step, k.mode, k.h_last,
-                  k.err_last}});
+    const bool exact = sim.restore({c.t,
+                                    c.dt,
+                                    c.step,
+                                    c.rejected,
+                                    c.positions,
+                                    c.densities,
+                                    c.velocities,
+                                    {k.stabilized, k.rho, k.rho_step, k.stiff_steps,
+                                     k.switched_step, k.mode, k.h_last, k.err_last}});
+    if (!exact)
+      std::cerr << restore_state << ": densities of another discretization (another engine "
+                << "version); continued from a fresh solve at its positions\n";
   }
   std::ofstream attempts;
   // e<n>: the n-th largest particle error; rms_without_<n>: the rms over all but the n

@@ -205,7 +205,7 @@ TEST_CASE("a run restored from its state while on RKC2 takes the same steps, bit
   CHECK(saved.stiffness.rho > 0);
   CHECK(saved.stiffness.mode.size() == p.particles.size());
   Simulation b(p, so, o);
-  b.restore(saved);
+  CHECK(b.restore(saved));
   for (int i = 0; i < 8; ++i) a.step(), b.step();  // across a stiffness estimate
   CHECK(a.observables().t == b.observables().t);
   CHECK(b.state().stiffness.rho_step > saved.stiffness.rho_step);
@@ -216,6 +216,32 @@ TEST_CASE("a run restored from its state while on RKC2 takes the same steps, bit
     differ += (a.problem().particles[k].x != b.problem().particles[k].x) +
               (a.problem().particles[k].y != b.problem().particles[k].y);
   CHECK(differ == 0);
+}
+
+TEST_CASE("a state whose densities are on other nodes is continued from a fresh solve") {
+  // As a checkpoint of an engine version that discretized the same positions otherwise.
+  bem::Problem p{.domain = bem::Domain::free_space, .H0 = 1};
+  for (int i = 0; i < 4; ++i) p.particles.push_back({.x = 0.3 * i, .y = 2.3 * i, .radius = 1});
+  const DynamicsOptions o{.t_end = 2, .tolerance = 1e-3};
+  const bem::SolverOptions so{.accuracy = 1e-4, .threads = 2};
+  Simulation a(p, so, o);
+  for (int i = 0; i < 3; ++i) a.step();
+  dynamics::State saved = a.state();
+  saved.densities.resize(saved.densities.size() + 8, 0.0);  // another node count
+  Simulation b(p, so, o);
+  CHECK_FALSE(b.restore(saved));
+  CHECK(b.observables().t == a.observables().t);
+  CHECK(b.observables().step == a.observables().step);
+  // The fresh solve's densities and first stage differ from the saved ones by the
+  // solver's accuracy only, so both runs go on together to about that.
+  CHECK(b.state().densities.size() == a.state().densities.size());
+  for (int i = 0; i < 4; ++i) a.step(), b.step();
+  double apart = 0;
+  for (std::size_t k = 0; k < p.particles.size(); ++k)
+    apart = std::max(apart, std::hypot(a.problem().particles[k].x - b.problem().particles[k].x,
+                                       a.problem().particles[k].y - b.problem().particles[k].y));
+  CHECK(apart < 1e-3);
+  CHECK(b.observables().mu_eff == doctest::Approx(a.observables().mu_eff).epsilon(1e-4));
 }
 
 TEST_CASE("the Lyapunov function L = W - U_rep never decreases beyond the step error") {
