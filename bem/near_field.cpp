@@ -178,9 +178,14 @@ NearMatrix assemble_near_matrix(const BoundaryMesh& mesh, const NearLists& near)
   for (std::size_t k = 0; k < entries; ++k)
     A.value_offset[k + 1] = A.value_offset[k] + A.col_count[k];
   A.values.resize(A.value_offset[entries]);
+  std::uint32_t widest = 0;
+  for (const Element& e : mesh.elements) widest = std::max(widest, e.count);
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, nt, 64), [&](auto r) {
-    std::vector<double> pot_buffer(4096);
-    std::vector<complex> grad_buffer(4096);
+    // Scratch per thread, as wide as the widest element: not 4096 zeroed values per
+    // 64 targets (100 MB of memset a solve for the 30 % case, 1 % of its time).
+    thread_local std::vector<double> pot_buffer;
+    thread_local std::vector<complex> grad_buffer;
+    if (pot_buffer.size() < widest) pot_buffer.resize(widest), grad_buffer.resize(widest);
     double* pot = pot_buffer.data();
     complex* grad = grad_buffer.data();
     for (std::size_t t = r.begin(); t != r.end(); ++t) {

@@ -11,6 +11,7 @@
 #include <mrfluid/fmm/p2p.hpp>
 #include <stdexcept>
 #include <string>
+#include <utility>
 
 namespace mrf {
 namespace {
@@ -136,7 +137,48 @@ struct FmmEvaluator::Plan {
       for (auto* v : {&x, &y, &q, &dx, &dy}) v->clear();
     }
   };
+  // The targets of leaf c, [b, b + n) in tree order, their sums set to zero.
+  std::pair<std::size_t, std::size_t> cleared_targets(std::int32_t c) {
+    const fmm::Cell& cell = tree.cells[c];
+    const auto b = static_cast<std::size_t>(cell.tgt_begin);
+    const auto n = static_cast<std::size_t>(cell.n_tgt());
+    std::fill_n(pot.begin() + b, n, 0.0);
+    std::fill_n(gx.begin() + b, n, 0.0);
+    std::fill_n(gy.begin() + b, n, 0.0);
+    return {b, n};
+  }
+  // Leaves that want gradients alone (the particles' nodes, most of the work) read their
+  // near sources in place, as runs of the tree's arrays (fmm::p2p_gradient): in a tree
+  // ordered along a space-filling curve neighbouring leaves are often adjacent there.
+  // Gathering them was 8 % of the 30 % case's dense phase (perf/RESULTS.md).
+  void p2p_in_place(std::int32_t c) {
+    thread_local std::vector<fmm::SourceRange> ranges[4];
+    for (auto& r : ranges) r.clear();
+    for (const std::int32_t* s = lists.p2p.begin(c); s != lists.p2p.end(c); ++s) {
+      const std::uint8_t kind = leaf_strengths[*s];
+      if (kind == 0) continue;
+      const fmm::Cell& src = tree.cells[*s];
+      auto& r = ranges[kind];
+      if (!r.empty() && r.back().end == std::uint32_t(src.src_begin))
+        r.back().end = std::uint32_t(src.src_end);
+      else
+        r.push_back({std::uint32_t(src.src_begin), std::uint32_t(src.src_end)});
+    }
+    const auto [b, n] = cleared_targets(c);
+    for (std::uint8_t kind = 1; kind < 4; ++kind) {
+      if (ranges[kind].empty()) continue;
+      fmm::SourceBlock all{tree.src_x, tree.src_y, {}, {}, {}};
+      if (kind & with_charge) all.charge = charge;
+      if (kind & with_dipole) all.dipole_x = dipole_x, all.dipole_y = dipole_y;
+      fmm::p2p_gradient(all, ranges[kind], std::span(tree.target_x()).subspan(b, n),
+                        std::span(tree.target_y()).subspan(b, n),
+                        std::span<double>(gx).subspan(b, n), std::span<double>(gy).subspan(b, n));
+    }
+  }
   void p2p(std::int32_t c) {
+    const std::uint8_t leaf =
+        leaf_outputs.empty() ? potential_output | gradient_output : leaf_outputs[c];
+    if (leaf == gradient_output) return p2p_in_place(c);
     thread_local NearBlock blocks[4];
     for (auto& b : blocks) b.clear();
     auto append = [](std::vector<double>& to, const std::vector<double>& from, const fmm::Cell& s) {
@@ -155,16 +197,9 @@ struct FmmEvaluator::Plan {
         append(blk.dy, dipole_y, src);
       }
     }
-    const fmm::Cell& cell = tree.cells[c];
-    const auto b = static_cast<std::size_t>(cell.tgt_begin);
-    const auto n = static_cast<std::size_t>(cell.n_tgt());
-    std::fill_n(pot.begin() + b, n, 0.0);
-    std::fill_n(gx.begin() + b, n, 0.0);
-    std::fill_n(gy.begin() + b, n, 0.0);
+    const auto [b, n] = cleared_targets(c);
     // Targets in runs that want the same outputs (a leaf where a wall meets particles
     // holds both kinds), each run with the kernel that computes only those.
-    const std::uint8_t leaf =
-        leaf_outputs.empty() ? potential_output | gradient_output : leaf_outputs[c];
     for (std::size_t i = b, j; i < b + n; i = j) {
       const std::uint8_t want = leaf & mixed_outputs ? outputs_of(i) : leaf;
       j = leaf & mixed_outputs ? i + 1 : b + n;

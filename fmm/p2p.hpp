@@ -27,6 +27,20 @@ struct SourceBlock {
 void p2p(const SourceBlock& src, std::span<const double> tx, std::span<const double> ty,
          std::span<double> pot, std::span<double> gx, std::span<double> gy);
 
+/// A run of sources [begin, end) in the arrays of a SourceBlock.
+struct SourceRange {
+  std::uint32_t begin, end;
+};
+
+/// The gradient alone (added to gx, gy) of the sources of `all` that lie in `ranges`: the
+/// near field of a leaf whose near sources are a few runs of the tree's arrays, read in
+/// place rather than gathered into a block. The targets are held in vector registers, up
+/// to 40 at a time, and each source is read once per such group; no horizontal sums.
+/// The same sums as p2p() to round-off (each target adds its sources in range order).
+void p2p_gradient(const SourceBlock& all, std::span<const SourceRange> ranges,
+                  std::span<const double> tx, std::span<const double> ty, std::span<double> gx,
+                  std::span<double> gy);
+
 /// Reference: the plain O(N M) sum in complex arithmetic, for tests and error
 /// measurement. Writes (not adds) potential and gradient at every target.
 void direct_sum(PointsView sources, StrengthsView strengths, PointsView targets,

@@ -41,6 +41,23 @@ double max_abs(const std::vector<double>& v) {
   return m;
 }
 
+// The reference sum of the sources of `s` (all of them, charges c and dipoles d as asked)
+// at the targets of `t`.
+void reference(const Cloud& s, bool c, bool d, const Cloud& t, std::vector<double>& u,
+               std::vector<complex>& grad) {
+  u.resize(t.x.size()), grad.resize(t.x.size());
+  direct_sum({s.x, s.y},
+             {c ? std::span<const double>(s.q) : std::span<const double>(),
+              d ? std::span<const complex>(s.d) : std::span<const complex>()},
+             {t.x, t.y}, u, grad);
+}
+
+double max_abs(const std::vector<complex>& v) {
+  double m = 0;
+  for (auto x : v) m = std::max(m, std::abs(x));
+  return m;
+}
+
 }  // namespace
 
 TEST_CASE("p2p matches the reference sum, coincident points excluded") {
@@ -56,19 +73,47 @@ TEST_CASE("p2p matches the reference sum, coincident points excluded") {
       blk.dipole_x = s.dx;
       blk.dipole_y = s.dy;
     }
-    std::vector<double> u(200, 0), gx(200, 0), gy(200, 0), ur(200);
-    std::vector<complex> gr(200);
+    std::vector<double> u(200, 0), gx(200, 0), gy(200, 0), ur;
+    std::vector<complex> gr;
     p2p(blk, t.x, t.y, u, gx, gy);
-    direct_sum({s.x, s.y},
-               {c ? std::span<const double>(s.q) : std::span<const double>(),
-                d ? std::span<const complex>(s.d) : std::span<const complex>()},
-               {t.x, t.y}, ur, gr);
-    double gmax = 0;
-    for (auto g : gr) gmax = std::max(gmax, std::abs(g));
+    reference(s, c, d, t, ur, gr);
+    const double gmax = max_abs(gr);
     for (std::size_t i = 0; i < 200; ++i) {
       CHECK(std::isfinite(u[i]));
       CHECK(std::abs(u[i] - ur[i]) <= 1e-12 * max_abs(ur));
       CHECK(std::abs(complex(gx[i], gy[i]) - gr[i]) <= 1e-12 * gmax);
+    }
+  }
+}
+
+TEST_CASE("p2p_gradient over ranges matches the reference sum of those sources") {
+  // Sources in four ranges of a larger array (the rest must not count), target counts
+  // from 1 to past 40 (the group width), coincident points excluded.
+  Cloud s = disk(400, 0, 0, 1, 3);
+  const std::vector<SourceRange> ranges = {{0, 37}, {60, 61}, {100, 180}, {250, 400}};
+  Cloud in;
+  for (auto r : ranges)
+    for (std::uint32_t j = r.begin; j < r.end; ++j) {
+      in.x.push_back(s.x[j]), in.y.push_back(s.y[j]), in.q.push_back(s.q[j]);
+      in.d.push_back(s.d[j]);
+    }
+  for (std::size_t nt : {1, 7, 8, 9, 23, 40, 41, 97}) {
+    Cloud t = disk(nt, 0.1, 0.2, 1.2, 10 + nt);
+    t.x[0] = s.x[120], t.y[0] = s.y[120];  // on a source in a range
+    for (int mode = 0; mode < 3; ++mode) {
+      CAPTURE(nt);
+      CAPTURE(mode);
+      const bool c = mode != 1, d = mode != 0;
+      SourceBlock all{s.x, s.y, {}, {}, {}};
+      if (c) all.charge = s.q;
+      if (d) all.dipole_x = s.dx, all.dipole_y = s.dy;
+      std::vector<double> gx(nt, 0.5), gy(nt, -0.25), ur;  // added to what is there
+      std::vector<complex> gr;
+      p2p_gradient(all, ranges, t.x, t.y, gx, gy);
+      reference(in, c, d, t, ur, gr);
+      const double gmax = max_abs(gr);
+      for (std::size_t i = 0; i < nt; ++i)
+        CHECK(std::abs(complex(gx[i] - 0.5, gy[i] + 0.25) - gr[i]) <= 1e-12 * gmax);
     }
   }
 }
