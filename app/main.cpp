@@ -4,6 +4,7 @@
 #include <CLI/CLI.hpp>
 #include <exception>
 #include <iostream>
+#include <mrfluid/engine/memory.hpp>
 #include <mrfluid/io/config_error.hpp>
 #include <vector>
 
@@ -22,6 +23,7 @@ int report(const char* what, int status) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  mrf::engine::keep_freed_memory();  // engine/memory.hpp
   CLI::App app{"mrfluid: simulation of a 2D magnetorheological fluid", "mrfluid"};
   app.set_version_flag("--version", MRFLUID_VERSION);
   app.require_subcommand(1);

@@ -4,8 +4,10 @@
 // "exact integral minus point sum" for those pairs, assembled once per geometry into a
 // sparse matrix that every GMRES matvec adds to the FMM result.
 #include <cstdint>
+#include <memory>
 #include <mrfluid/bem/discretization.hpp>
 #include <span>
+#include <utility>
 #include <vector>
 
 namespace mrf::bem {
@@ -32,11 +34,32 @@ void correction_weights(const BoundaryMesh& mesh, const Element& e, complex z, i
                         std::span<double> pot, std::span<complex> grad);
 
 /// y[t] += sum over entries of row t of  values . x[col_begin .. col_begin + count).
+namespace detail {
+/// std::allocator that leaves resized doubles unset: every near-matrix value is written by
+/// the (parallel) assembly, so the zero-fill of resize() would be a serial memset of
+/// megabytes per solve, with its page faults (1.4 % of the 30 % case's dense phase).
+template <class T>
+struct uninitialised_allocator : std::allocator<T> {
+  template <class U>
+  struct rebind {
+    using other = uninitialised_allocator<U>;
+  };
+  template <class U>
+  void construct(U* p) noexcept {
+    ::new (static_cast<void*>(p)) U;
+  }
+  template <class U, class... Args>
+  void construct(U* p, Args&&... args) {
+    ::new (static_cast<void*>(p)) U(std::forward<Args>(args)...);
+  }
+};
+}  // namespace detail
+
 struct NearMatrix {
   std::vector<std::uint32_t> row;  ///< size rows + 1, into the entry arrays
   std::vector<std::uint32_t> col_begin, col_count;
   std::vector<std::size_t> value_offset;
-  std::vector<double> values;
+  std::vector<double, detail::uninitialised_allocator<double>> values;
   void apply(std::span<const double> x, std::span<double> y) const;
 };
 

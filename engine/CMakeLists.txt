@@ -1,5 +1,5 @@
 add_library(mrfluid_engine scheduler.cpp task_graph.cpp fmm_evaluator.cpp serial_worker.cpp
-                           detail/buffer.cpp)
+                           detail/buffer.cpp memory.cpp)
 add_library(mrfluid::engine ALIAS mrfluid_engine)
 set_target_properties(mrfluid_engine PROPERTIES EXPORT_NAME engine OUTPUT_NAME mrfluid_engine)
 target_include_directories(mrfluid_engine PUBLIC $<BUILD_INTERFACE:${MRFLUID_INCLUDE_DIR}>

@@ -11,6 +11,7 @@
 #include <iostream>
 #include <mrfluid/bem/solver.hpp>
 #include <mrfluid/engine/fmm_evaluator.hpp>
+#include <mrfluid/engine/memory.hpp>
 #include <mrfluid/io/positions_file.hpp>
 #include <nlohmann/json.hpp>
 #include <random>
@@ -54,6 +55,7 @@ double median(std::vector<double> v) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  mrf::engine::keep_freed_memory();  // engine/memory.hpp
   CLI::App app{"mrfluid boundary-integral solve benchmark"};
   int count = 170, threads = 1, repeat = 3;
   double accuracy = 1e-4, gap = 0.04, mu_r = 2000;

@@ -12,11 +12,13 @@
 #include <iostream>
 #include <mrfluid/dynamics/forces.hpp>
 #include <mrfluid/dynamics/simulation.hpp>
+#include <mrfluid/engine/memory.hpp>
 #include <mrfluid/io/checkpoint.hpp>
 #include <mrfluid/io/positions_file.hpp>
 #include <nlohmann/json.hpp>
 
 int main(int argc, char** argv) {
+  mrf::engine::keep_freed_memory();  // engine/memory.hpp
   CLI::App app{"mrfluid dynamics benchmark"};
   int count = 341, threads = 1;
   long max_steps = 1000000;

@@ -16,6 +16,7 @@
 #include <iostream>
 #include <mrfluid/bem/solver.hpp>
 #include <mrfluid/dynamics/forces.hpp>
+#include <mrfluid/engine/memory.hpp>
 #include <mrfluid/io/checkpoint.hpp>
 #include <mrfluid/io/config.hpp>
 #include <mrfluid/io/positions_file.hpp>
@@ -51,6 +52,7 @@ struct Velocity {
 }  // namespace
 
 int main(int argc, char** argv) {
+  mrf::engine::keep_freed_memory();  // engine/memory.hpp
   CLI::App app{"mrfluid: the local Jacobian of the particle dynamics at one state"};
   std::string checkpoint, positions;
   double accuracy = 1e-3, delta = 1e-2, range = 0.5, gap_min = 0.04, tolerance = 0.003, step = 0;
