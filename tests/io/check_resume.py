@@ -247,7 +247,13 @@ def check_stop(exe, case):
         before = rows
         result = stop_with(exe, ["--resume", out, "--threads", "2"], out, signal.SIGINT,
                            rows=before + 3)
-        if result is not None:  # else the continued run finished the job itself
+        # The continued run may finish the job itself: before the signal could be sent
+        # (None), or between the last check of the file and the signal's arrival, with
+        # one step left (exit 0 and its summary; seen on a loaded machine).
+        if result is not None and result[0] == 0 and \
+                os.path.exists(os.path.join(out, "summary.json")):
+            result = None
+        if result is not None:
             code, err = result
             assert code == 128 + signal.SIGINT, (code, err)
             assert "stopped by SIGINT" in err, err
