@@ -1,8 +1,10 @@
 #include <algorithm>
 #include <cassert>
 #include <cmath>
+#include <cstring>
 #include <mrfluid/fmm/detail/clones.hpp>
 #include <mrfluid/fmm/expansions.hpp>
+#include <type_traits>
 
 namespace mrf::fmm {
 
@@ -145,95 +147,115 @@ void m2l(const ExpansionTables& t, std::span<const complex> a, complex cs, doubl
 }
 
 // m2l() for a batch of sources, every loop running across the batch so that it
-// vectorises: with alpha_k of source j stored as A[k][j] (real) and A[k][n + j]
-// (imaginary), the sums sum_k C(l+k-1, k-1) alpha_k are the real product B = M A.
+// vectorises: with alpha_k of the batch's sources in the lanes of AR[k], AI[k] (real and
+// imaginary parts), the sums sum_k C(l+k-1, k-1) alpha_k are the real product B = M A.
 // Only Re b_0 matters (the potential is Re F and F' does not involve b_0), so the
 // log term is a0 log|z0|.
-MRF_KERNEL_CLONES void m2l_gather(const ExpansionTables& t, std::span<const M2LSource> sources,
-                                  complex ct, double st, std::span<complex> b) {
-  constexpr int batch = 32;
+namespace {
+
+using detail::v8;
+
+// f(std::integral_constant<int, NV>{}) for the vector count NV = ceil(n / 8), 1 <= NV <= Max:
+// the batch kernels are compiled for each count.
+template <int Max, int NV = 1, class F>
+void with_vectors(std::size_t n, F&& f) {
+  if constexpr (NV < Max)
+    if (n > 8 * NV) return with_vectors<Max, NV + 1>(n, f);
+  f(std::integral_constant<int, NV>{});
+}
+
+double sum_lanes(v8 v) {
+  double s = 0;
+  for (int i = 0; i < 8; ++i) s += v[i];
+  return s;
+}
+
+// One batch of up to 8 NV sources. Each row of B stays in 2 NV registers while k runs
+// and is consumed at once (b_l += (s_T/z0)^l (B_l - a0/l), summed over the lanes): with
+// B kept in memory, every multiply-add also loaded and stored its row, and the loop ran
+// at the store port's pace (perf/RESULTS.md, "M2L rows in registers").
+template <int NV>
+MRF_KERNEL_CLONES void m2l_batch(const ExpansionTables& t, const M2LSource* sources, int n,
+                                 complex ct, double st, complex* b) {
   const int p = t.p;
-  assert(p <= 128);
-  alignas(64) double MR[128][batch], MI[128][batch];  // multipoles, transposed
-  alignas(64) double A[128][2 * batch], B[128][2 * batch];
-  alignas(64) double rr[batch], ri[batch], dr[batch], di[batch], a0[batch];
-  alignas(64) double pr[batch], pi[batch], r2[batch];
+  constexpr int W = 8 * NV;
+  alignas(64) double rr[W], ri[W], dr[W], di[W], a0[W], r2[W];
+  alignas(64) v8 AR[128][NV], AI[128][NV];
+  for (int j = 0; j < W; ++j) {
+    const bool pad = j >= n;
+    const complex z0 = pad ? complex(1, 0) : sources[j].centre - ct;
+    const complex r = pad ? 0.0 : -sources[j].scale / z0, down = pad ? 0.0 : st / z0;
+    rr[j] = r.real(), ri[j] = r.imag(), dr[j] = down.real(), di[j] = down.imag();
+    a0[j] = pad ? 0.0 : sources[j].multipole[0].real();
+    r2[j] = std::norm(z0);
+  }
+  // The logarithms in a loop of their own, which libmvec vectorises (one scalar log
+  // per source was 2 % of a dynamics run).
   double b0 = 0;
-  for (std::size_t first = 0; first < sources.size(); first += batch) {
-    const int n = static_cast<int>(std::min<std::size_t>(batch, sources.size() - first));
-    for (int j = 0; j < n; ++j) {
-      const M2LSource& src = sources[first + j];
-      const complex z0 = src.centre - ct;
-      const complex r = -src.scale / z0, down = st / z0;
-      rr[j] = r.real();
-      ri[j] = r.imag();
-      dr[j] = down.real();
-      di[j] = down.imag();
-      a0[j] = src.multipole[0].real();
-      r2[j] = std::norm(z0);
-      for (int k = 1; k < p; ++k) {
-        MR[k][j] = src.multipole[k].real();
-        MI[k][j] = src.multipole[k].imag();
+  for (int j = 0; j < W; ++j) b0 += 0.5 * a0[j] * std::log(r2[j]);
+  // alpha_k = â_k r^k, the multipoles transposed into lanes on the way.
+  v8 vrr[NV], vri[NV], vdr[NV], vdi[NV], va0[NV], pr[NV], pi[NV];
+  for (int v = 0; v < NV; ++v) {
+    for (int i = 0; i < 8; ++i) {
+      const int j = 8 * v + i;
+      vrr[v][i] = rr[j], vri[v][i] = ri[j], vdr[v][i] = dr[j], vdi[v][i] = di[j];
+      va0[v][i] = a0[j];
+    }
+    pr[v] = vrr[v] * 0.0 + 1.0;
+    pi[v] = vrr[v] * 0.0;
+  }
+  for (int k = 1; k < p; ++k)
+    for (int v = 0; v < NV; ++v) {
+      v8 mr = {}, mi = {};
+      for (int i = 0; i < 8; ++i) {
+        const int j = 8 * v + i;
+        if (j < n) mr[i] = sources[j].multipole[k].real(), mi[i] = sources[j].multipole[k].imag();
       }
+      const v8 qr = pr[v] * vrr[v] - pi[v] * vri[v];
+      const v8 qi = pr[v] * vri[v] + pi[v] * vrr[v];
+      pr[v] = qr, pi[v] = qi;
+      AR[k][v] = mr * qr - mi * qi;
+      AI[k][v] = mr * qi + mi * qr;
     }
-    // The logarithms in a loop of their own, which libmvec vectorises (one scalar log
-    // per source was 2 % of a dynamics run).
-    for (int j = 0; j < n; ++j) b0 += 0.5 * a0[j] * std::log(r2[j]);
-    // alpha_k = â_k r^k
-    for (int j = 0; j < n; ++j) {
-      pr[j] = 1.0;
-      pi[j] = 0.0;
-    }
+  for (int v = 0; v < NV; ++v) pr[v] = vrr[v] * 0.0 + 1.0, pi[v] = vrr[v] * 0.0;
+  for (int l = 0; l < p; ++l) {
+    v8 br[NV] = {}, bi[NV] = {};
+    const double* m = &t.m2l[l * p];
     for (int k = 1; k < p; ++k) {
-      double* __restrict ar = A[k];
-      double* __restrict ai = A[k] + n;
-      for (int j = 0; j < n; ++j) {
-        const double qr = pr[j] * rr[j] - pi[j] * ri[j];
-        const double qi = pr[j] * ri[j] + pi[j] * rr[j];
-        pr[j] = qr;
-        pi[j] = qi;
-        ar[j] = MR[k][j] * qr - MI[k][j] * qi;
-        ai[j] = MR[k][j] * qi + MI[k][j] * qr;
-      }
+      const double mk = m[k];
+      for (int v = 0; v < NV; ++v) br[v] += mk * AR[k][v], bi[v] += mk * AI[k][v];
     }
-    // B = M A
-    const int w = 2 * n;
-    for (int l = 0; l < p; ++l) {
-      double* __restrict row = B[l];
-      for (int i = 0; i < w; ++i) row[i] = 0.0;
-      const double* m = &t.m2l[l * p];
-      for (int k = 1; k < p; ++k) {
-        const double mk = m[k];
-        const double* __restrict a = A[k];
-        for (int i = 0; i < w; ++i) row[i] += mk * a[i];
-      }
-    }
-    // b_l += (s_T/z0)^l (B_l - a0/l), summed over the batch
-    double sr = 0, si = 0;
-    for (int j = 0; j < n; ++j) {
-      sr += B[0][j];
-      si += B[0][n + j];
-      pr[j] = 1.0;
-      pi[j] = 0.0;
-    }
-    b[0] += complex(sr, si);
-    for (int l = 1; l < p; ++l) {
+    v8 sr = {}, si = {};
+    if (l == 0) {
+      for (int v = 0; v < NV; ++v) sr += br[v], si += bi[v];
+    } else {
       const double inv_l = 1.0 / l;
-      sr = 0;
-      si = 0;
-      for (int j = 0; j < n; ++j) {
-        const double qr = pr[j] * dr[j] - pi[j] * di[j];
-        const double qi = pr[j] * di[j] + pi[j] * dr[j];
-        pr[j] = qr;
-        pi[j] = qi;
-        const double br = B[l][j] - a0[j] * inv_l, bi = B[l][n + j];
-        sr += qr * br - qi * bi;
-        si += qr * bi + qi * br;
+      for (int v = 0; v < NV; ++v) {
+        const v8 qr = pr[v] * vdr[v] - pi[v] * vdi[v];
+        const v8 qi = pr[v] * vdi[v] + pi[v] * vdr[v];
+        pr[v] = qr, pi[v] = qi;
+        const v8 cr = br[v] - va0[v] * inv_l;
+        sr += qr * cr - qi * bi[v];
+        si += qr * bi[v] + qi * cr;
       }
-      b[l] += complex(sr, si);
     }
+    b[l] += complex(sum_lanes(sr), sum_lanes(si));
   }
   b[0] += b0;
+}
+
+}  // namespace
+
+void m2l_gather(const ExpansionTables& t, std::span<const M2LSource> sources, complex ct, double st,
+                std::span<complex> b) {
+  assert(t.p <= 128);
+  constexpr std::size_t batch = 32;
+  for (std::size_t first = 0; first < sources.size(); first += batch) {
+    const int n = static_cast<int>(std::min<std::size_t>(batch, sources.size() - first));
+    with_vectors<4>(n, [&](auto nv) {
+      m2l_batch<decltype(nv)::value>(t, sources.data() + first, n, ct, st, b.data());
+    });
+  }
 }
 
 // Lemma 2.4 with z0 = c_child - c_parent: b'_l = sum_{k>=l} b_k C(k, l) z0^(k-l);
@@ -257,43 +279,65 @@ void l2l(const ExpansionTables& t, std::span<const complex> b, complex cp, doubl
 }
 
 // F(z) = sum b̂_l rho^l, F'(z) = (1/s) sum l b̂_l rho^(l-1), rho = (z - c)/s (Horner),
-// a batch of targets through each Horner step together so that the loop vectorises.
-MRF_KERNEL_CLONES void l2p(const ExpansionTables& t, std::span<const complex> b, double cx,
-                           double cy, double s, std::span<const double> tx,
-                           std::span<const double> ty, std::span<double> pot, std::span<double> gx,
-                           std::span<double> gy) {
-  constexpr std::size_t batch = 64;
-  alignas(64) double rr[batch], ri[batch], fr[batch], fi[batch], dr[batch], di[batch];
+// a batch of targets through each Horner step together, in registers: 8 NV targets'
+// rho, F and F' stay there for all p steps (through arrays in memory, each step loaded and
+// stored them all, and the loop ran at the load and store ports' pace).
+namespace {
+template <int NV>
+MRF_KERNEL_CLONES void l2p_batch(const complex* b, int p, double cx, double cy, double inv_s,
+                                 const double* tx, const double* ty, std::size_t n, double* pot,
+                                 double* gx, double* gy) {
+  constexpr int W = 8 * NV;
+  alignas(64) double x[W], y[W];
+  for (int i = 0; i < W; ++i) {
+    const std::size_t j = std::min<std::size_t>(i, n - 1);  // pad with the last
+    x[i] = (tx[j] - cx) * inv_s, y[i] = (ty[j] - cy) * inv_s;
+  }
+  v8 rr[NV], ri[NV], fr[NV], fi[NV], dr[NV], di[NV];
+  for (int v = 0; v < NV; ++v) {
+    std::memcpy(&rr[v], x + 8 * v, sizeof(v8));
+    std::memcpy(&ri[v], y + 8 * v, sizeof(v8));
+    fr[v] = rr[v] * 0.0 + b[p - 1].real();
+    fi[v] = rr[v] * 0.0 + b[p - 1].imag();
+    dr[v] = di[v] = rr[v] * 0.0;
+  }
+  for (int l = p - 2; l >= 0; --l) {
+    const double br = b[l].real(), bi = b[l].imag();
+    for (int v = 0; v < NV; ++v) {
+      const v8 ndr = dr[v] * rr[v] - di[v] * ri[v] + fr[v];
+      const v8 ndi = dr[v] * ri[v] + di[v] * rr[v] + fi[v];
+      const v8 nfr = fr[v] * rr[v] - fi[v] * ri[v] + br;
+      const v8 nfi = fr[v] * ri[v] + fi[v] * rr[v] + bi;
+      dr[v] = ndr, di[v] = ndi, fr[v] = nfr, fi[v] = nfi;
+    }
+  }
+  alignas(64) double u[W];
+  for (int v = 0; v < NV; ++v) {
+    std::memcpy(u + 8 * v, &fr[v], sizeof(v8));
+    std::memcpy(x + 8 * v, &dr[v], sizeof(v8));
+    std::memcpy(y + 8 * v, &di[v], sizeof(v8));
+  }
+  for (std::size_t i = 0; i < n; ++i) {
+    pot[i] += u[i];
+    gx[i] += x[i] * inv_s;
+    gy[i] -= y[i] * inv_s;
+  }
+}
+}  // namespace
+
+void l2p(const ExpansionTables& t, std::span<const complex> b, double cx, double cy, double s,
+         std::span<const double> tx, std::span<const double> ty, std::span<double> pot,
+         std::span<double> gx, std::span<double> gy) {
+  constexpr std::size_t batch = 40;
   const int p = t.p;
   const double inv_s = 1.0 / s;
   for (std::size_t first = 0; first < tx.size(); first += batch) {
     const std::size_t n = std::min(batch, tx.size() - first);
-    for (std::size_t i = 0; i < n; ++i) {
-      rr[i] = (tx[first + i] - cx) * inv_s;
-      ri[i] = (ty[first + i] - cy) * inv_s;
-      fr[i] = b[p - 1].real();
-      fi[i] = b[p - 1].imag();
-      dr[i] = 0.0;
-      di[i] = 0.0;
-    }
-    for (int l = p - 2; l >= 0; --l) {
-      const double br = b[l].real(), bi = b[l].imag();
-      for (std::size_t i = 0; i < n; ++i) {
-        const double ndr = dr[i] * rr[i] - di[i] * ri[i] + fr[i];
-        const double ndi = dr[i] * ri[i] + di[i] * rr[i] + fi[i];
-        const double nfr = fr[i] * rr[i] - fi[i] * ri[i] + br;
-        const double nfi = fr[i] * ri[i] + fi[i] * rr[i] + bi;
-        dr[i] = ndr;
-        di[i] = ndi;
-        fr[i] = nfr;
-        fi[i] = nfi;
-      }
-    }
-    for (std::size_t i = 0; i < n; ++i) {
-      pot[first + i] += fr[i];
-      gx[first + i] += dr[i] * inv_s;
-      gy[first + i] -= di[i] * inv_s;
-    }
+    with_vectors<5>(n, [&](auto nv) {
+      l2p_batch<decltype(nv)::value>(b.data(), p, cx, cy, inv_s, tx.data() + first,
+                                     ty.data() + first, n, pot.data() + first, gx.data() + first,
+                                     gy.data() + first);
+    });
   }
 }
 

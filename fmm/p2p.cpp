@@ -71,9 +71,7 @@ void with_flags(bool a, bool b, F&& f) {
 }
 
 // p2p_gradient: C groups of 8 targets in registers against every source of the ranges.
-// GCC's vector extensions give one 8-wide operation whatever the clone (one AVX-512
-// register, two AVX2 or four SSE2 ones).
-typedef double v8 __attribute__((vector_size(64)));
+using detail::v8;
 
 template <bool Charges, bool Dipoles, int C>
 MRF_KERNEL_CLONES void gradient_groups(const SourceBlock& src, std::span<const SourceRange> ranges,

@@ -190,14 +190,45 @@ TEST_CASE("expansions: P2M-M2M-M2L-L2L-L2P converges geometrically in the order"
   }
 }
 
+TEST_CASE("l2p equals the local expansion summed one target at a time") {
+  // Every count of 8-lane vectors, padded or not, and more than one batch of 40.
+  const int p = 15;
+  ExpansionTables T(p);
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> U(-1, 1);
+  std::vector<complex> b(p);
+  for (int l = 0; l < p; ++l) b[l] = complex(U(rng), U(rng)) * std::pow(0.7, l);
+  const double cx = 0.3, cy = -0.1, s = 0.25;
+  for (std::size_t n : {1, 7, 8, 9, 16, 25, 32, 33, 40, 41, 70}) {
+    CAPTURE(n);
+    std::vector<double> tx(n), ty(n), u(n, 1.0), gx(n, 2.0), gy(n, 3.0);
+    for (std::size_t i = 0; i < n; ++i) tx[i] = cx + s * U(rng), ty[i] = cy + s * U(rng);
+    l2p(T, b, cx, cy, s, tx, ty, u, gx, gy);
+    for (std::size_t i = 0; i < n; ++i) {
+      // F = sum b_l rho^l and F' = (1/s) sum l b_l rho^(l-1) by a scalar Horner, added to
+      // what the outputs held.
+      const complex rho = (complex(tx[i], ty[i]) - complex(cx, cy)) / s;
+      complex Fh = 0, dFh = 0;
+      for (int l = p - 1; l >= 0; --l) {
+        dFh = dFh * rho + Fh;
+        Fh = Fh * rho + b[l];
+      }
+      CHECK(std::abs(u[i] - 1.0 - Fh.real()) <= 1e-14);
+      CHECK(std::abs(gx[i] - 2.0 - dFh.real() / s) <= 1e-13);
+      CHECK(std::abs(gy[i] - 3.0 + dFh.imag() / s) <= 1e-13);
+    }
+  }
+}
+
 TEST_CASE("m2l_gather equals the sum of single m2l translations") {
-  // 45 sources (more than one batch of 32) around one target cell.
+  // Up to 45 sources around one target cell: one lane to more than one batch of 32, every
+  // count of 8-lane vectors with and without padded lanes.
   const int p = 17;
   ExpansionTables T(p);
   std::mt19937_64 rng(4);
   std::uniform_real_distribution<double> U(-1, 1);
   std::vector<std::vector<complex>> mps;
-  std::vector<M2LSource> srcs;
+  std::vector<M2LSource> all;
   for (int j = 0; j < 45; ++j) {
     std::vector<complex> a(p);
     a[0] = U(rng);
@@ -206,17 +237,20 @@ TEST_CASE("m2l_gather equals the sum of single m2l translations") {
   }
   for (int j = 0; j < 45; ++j) {
     const double ang = 0.4 * j;
-    srcs.push_back({mps[j].data(),
-                    complex((3 + j % 4) * std::cos(ang), (3 + j % 4) * std::sin(ang)),
-                    0.25 + 0.01 * j});
+    all.push_back({mps[j].data(), complex((3 + j % 4) * std::cos(ang), (3 + j % 4) * std::sin(ang)),
+                   0.25 + 0.01 * j});
   }
   const complex ct(0.1, -0.2);
-  std::vector<complex> ref(p), got(p);
-  for (const auto& s : srcs)
-    m2l(T, {s.multipole, static_cast<std::size_t>(p)}, s.centre, s.scale, ct, 0.5, ref);
-  m2l_gather(T, srcs, ct, 0.5, got);
-  double scale = 0;
-  for (auto v : ref) scale = std::max(scale, std::abs(v));
-  CHECK(std::abs(got[0].real() - ref[0].real()) <= 1e-13 * scale);  // only Re b_0 is used
-  for (int l = 1; l < p; ++l) CHECK(std::abs(got[l] - ref[l]) <= 1e-13 * scale);
+  for (std::size_t count : {1, 7, 8, 9, 16, 17, 25, 32, 33, 45}) {
+    CAPTURE(count);
+    const std::span<const M2LSource> srcs(all.data(), count);
+    std::vector<complex> ref(p), got(p);
+    for (const auto& s : srcs)
+      m2l(T, {s.multipole, static_cast<std::size_t>(p)}, s.centre, s.scale, ct, 0.5, ref);
+    m2l_gather(T, srcs, ct, 0.5, got);
+    double scale = 0;
+    for (auto v : ref) scale = std::max(scale, std::abs(v));
+    CHECK(std::abs(got[0].real() - ref[0].real()) <= 1e-13 * scale);  // only Re b_0 is used
+    for (int l = 1; l < p; ++l) CHECK(std::abs(got[l] - ref[l]) <= 1e-13 * scale);
+  }
 }
