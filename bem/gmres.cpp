@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <mrfluid/bem/gmres.hpp>
+#include <mrfluid/fmm/detail/clones.hpp>
 #include <utility>
 
 namespace mrf::bem {
@@ -36,38 +37,114 @@ constexpr std::size_t gs_block = 2048;
 
 }  // namespace
 
+namespace {
+
+using fmm::detail::v8;
+// 8 doubles read or written in place at any address (no alignment, no aliasing rules).
+typedef double v8u __attribute__((vector_size(64), aligned(8), may_alias));
+const v8u& lanes(const double* p) {
+  return *reinterpret_cast<const v8u*>(p);
+}
+v8u& lanes(double* p) {
+  return *reinterpret_cast<v8u*>(p);
+}
+
+double sum_lanes(const v8& v) {
+  double s = 0;
+  for (int i = 0; i < 8; ++i) s += v[i];
+  return s;
+}
+
+// out[i] = v_i . w over one block of rows, four columns against each load of w, in 8-lane
+// accumulators: a plain loop is one scalar sum, which the compiler may not reorder and
+// so runs at the adder's latency (Gram-Schmidt was 8 % of the 30 % case's dense phase).
+// The order of the sums is fixed, whatever the thread count.
+MRF_KERNEL_CLONES void block_dots(const double* const* v, std::size_t cols, const double* w,
+                                  std::size_t len, double* out) {
+  const std::size_t len8 = len - len % 8;
+  std::size_t i = 0;
+  for (; i + 4 <= cols; i += 4) {
+    v8 a0 = {}, a1 = {}, a2 = {}, a3 = {};
+    for (std::size_t r = 0; r < len8; r += 8) {
+      const v8 x = lanes(w + r);
+      a0 += lanes(v[i] + r) * x, a1 += lanes(v[i + 1] + r) * x;
+      a2 += lanes(v[i + 2] + r) * x, a3 += lanes(v[i + 3] + r) * x;
+    }
+    out[i] = sum_lanes(a0), out[i + 1] = sum_lanes(a1);
+    out[i + 2] = sum_lanes(a2), out[i + 3] = sum_lanes(a3);
+  }
+  for (; i < cols; ++i) {
+    v8 a = {};
+    for (std::size_t r = 0; r < len8; r += 8) a += lanes(v[i] + r) * lanes(w + r);
+    out[i] = sum_lanes(a);
+  }
+  for (i = 0; i < cols; ++i)
+    for (std::size_t r = len8; r < len; ++r) out[i] += v[i][r] * w[r];
+}
+
+// w -= sum_i c_i v_i over one block of rows, each 8 rows of w in a register across the
+// columns (the order of the subtractions is the columns', as one column at a time).
+MRF_KERNEL_CLONES void block_update(const double* const* v, std::size_t cols, const double* c,
+                                    double* w, std::size_t len) {
+  const std::size_t len8 = len - len % 8;
+  for (std::size_t r = 0; r < len8; r += 8) {
+    v8 x = lanes(w + r);
+    for (std::size_t i = 0; i < cols; ++i) x -= c[i] * lanes(v[i] + r);
+    lanes(w + r) = x;
+  }
+  for (std::size_t r = len8; r < len; ++r)
+    for (std::size_t i = 0; i < cols; ++i) w[r] -= c[i] * v[i][r];
+}
+
+}  // namespace
+
 // Classical Gram-Schmidt, repeated for the loss of orthogonality that
 // high-contrast, near-contact systems provoke, is as orthogonal as modified
-// Gram-Schmidt repeated and reads the basis in four sweeps per iteration instead of
-// 4(k + 1) sweeps of dot products and updates, each a reduction of its own.
-void orthogonalise(const std::vector<std::vector<double>>& V, int k, std::span<double> w,
-                   std::span<double> h) {
+// Gram-Schmidt repeated and reads the basis in three sweeps per iteration instead of
+// 4(k + 1) sweeps of dot products and updates, each a reduction of its own: the first
+// pass's update of a block of rows and the second pass's dot products over it go
+// together once the first pass's coefficients are summed, and so do the second update
+// and the squares of the norm.
+double orthogonalise(const std::vector<std::vector<double>>& V, int k, std::span<double> w,
+                     std::span<double> h) {
   const std::size_t n = w.size(), blocks = (n + gs_block - 1) / gs_block;
   const std::size_t cols = std::size_t(k) + 1;
-  std::vector<double> partial(blocks * cols), c(cols);
-  for (int pass = 0; pass < 2; ++pass) {
+  std::vector<const double*> v(cols);
+  for (std::size_t i = 0; i < cols; ++i) v[i] = V[i].data();
+  std::vector<double> partial(blocks * (cols + 1)), c(cols), c_next(cols);
+  // In block order whatever the thread count: deterministic sums.
+  auto sum_blocks = [&](std::span<double> out, std::size_t count) {
+    std::fill(out.begin(), out.end(), 0.0);
+    for (std::size_t blk = 0; blk < blocks; ++blk)
+      for (std::size_t i = 0; i < count; ++i) out[i] += partial[blk * (cols + 1) + i];
+  };
+  // body(rows of block b of every basis vector, b, its length, the block's partial sums)
+  auto sweep = [&](auto&& body) {
     tbb::parallel_for(std::size_t{0}, blocks, [&](std::size_t blk) {
-      const std::size_t b = blk * gs_block, e = std::min(n, b + gs_block);
-      for (std::size_t i = 0; i < cols; ++i) {
-        const double* __restrict v = V[i].data();
-        double s = 0;
-        for (std::size_t r = b; r < e; ++r) s += v[r] * w[r];
-        partial[blk * cols + i] = s;
-      }
+      const std::size_t b = blk * gs_block, len = std::min(n, b + gs_block) - b;
+      std::vector<const double*> rows(cols);
+      for (std::size_t i = 0; i < cols; ++i) rows[i] = v[i] + b;
+      body(rows.data(), w.data() + b, len, &partial[blk * (cols + 1)]);
     });
-    std::fill(c.begin(), c.end(), 0.0);
-    for (std::size_t blk = 0; blk < blocks; ++blk)  // in block order: deterministic
-      for (std::size_t i = 0; i < cols; ++i) c[i] += partial[blk * cols + i];
-    tbb::parallel_for(std::size_t{0}, blocks, [&](std::size_t blk) {
-      const std::size_t b = blk * gs_block, e = std::min(n, b + gs_block);
-      for (std::size_t i = 0; i < cols; ++i) {
-        const double* __restrict v = V[i].data();
-        const double ci = c[i];
-        for (std::size_t r = b; r < e; ++r) w[r] -= ci * v[r];
-      }
-    });
-    for (std::size_t i = 0; i < cols; ++i) h[i] += c[i];
-  }
+  };
+  sweep([&](const double* const* rows, double* x, std::size_t len, double* out) {
+    block_dots(rows, cols, x, len, out);
+  });
+  sum_blocks(c, cols);
+  sweep([&](const double* const* rows, double* x, std::size_t len, double* out) {
+    block_update(rows, cols, c.data(), x, len);
+    block_dots(rows, cols, x, len, out);
+  });
+  sum_blocks(c_next, cols);
+  sweep([&](const double* const* rows, double* x, std::size_t len, double* out) {
+    block_update(rows, cols, c_next.data(), x, len);
+    const double* self = x;
+    block_dots(&self, 1, x, len, out);
+  });
+  std::vector<double> squares(1);
+  sum_blocks(squares, 1);
+  for (std::size_t i = 0; i < cols; ++i) h[i] += c[i] + c_next[i];
+  return std::sqrt(squares[0]);
 }
 
 namespace {
@@ -167,8 +244,7 @@ GmresResult gmres(const RelaxedMap& A, const LinearMap& precondition, std::span<
       ++result.products;
       std::span<double> column(&h(0, k), std::size_t(k) + 1);
       std::fill(column.begin(), column.end(), 0.0);  // a restart reuses H
-      orthogonalise(V, k, V[k + 1], column);
-      h(k + 1, k) = norm(V[k + 1]);
+      h(k + 1, k) = orthogonalise(V, k, V[k + 1], column);
       if (h(k + 1, k) > 0)
         for (auto& v : V[k + 1]) v /= h(k + 1, k);
       for (int i = 0; i < k; ++i) {  // previous Givens rotations

@@ -53,9 +53,9 @@ double dot(std::span<const double> a, std::span<const double> b);
 double norm(std::span<const double> a);  ///< sqrt(dot(a, a))
 
 /// An Arnoldi step's orthogonalisation, as GMRES takes it: w -= V[0..k] c with c = V[0..k]^T
-/// w, twice ("twice is enough", Giraud, Langou & Rozloznik 2005), each c added to h[0..k].
-/// Deterministic whatever the thread count.
-void orthogonalise(const std::vector<std::vector<double>>& V, int k, std::span<double> w,
-                   std::span<double> h);
+/// w, twice ("twice is enough", Giraud, Langou & Rozloznik 2005), each c added to h[0..k];
+/// returns the norm of w after. Deterministic whatever the thread count.
+double orthogonalise(const std::vector<std::vector<double>>& V, int k, std::span<double> w,
+                     std::span<double> h);
 
 }  // namespace mrf::bem

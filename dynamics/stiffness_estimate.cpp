@@ -63,9 +63,8 @@ StiffnessEstimate arnoldi_stiffness(const JacobianProduct& product, std::span<co
     // GMRES's Gram-Schmidt, twice: the basis stays orthogonal to round-off whatever the
     // products' noise.
     std::vector<double> column(j + 1, 0.0);
-    bem::orthogonalise(V, j, w, column);
+    const double beta = bem::orthogonalise(V, j, w, column);
     for (int i = 0; i <= j; ++i) H(i, j) = column[i];
-    const double beta = norm(w);
     H(j + 1, j) = beta;
     ++j;
     previous = std::move(ritz);

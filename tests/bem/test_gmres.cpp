@@ -108,3 +108,40 @@ TEST_CASE("gmres: an operator that is worse than its slack allows still converge
   CHECK(*std::max_element(r.slack.begin(), r.slack.end()) > 100);  // the first did not
   CHECK(r.products > r.iterations + 1);                            // a restart
 }
+
+TEST_CASE("orthogonalise: w loses V's span, h gets its coefficients, the norm is w's") {
+  // Rows not a multiple of the kernels' 8 lanes nor of the 2048-row blocks; 1 to 13
+  // columns (the four-column groups and the rest).
+  const std::size_t n = 5003;
+  std::mt19937_64 rng(11);
+  std::normal_distribution<double> N(0, 1);
+  for (int k : {0, 2, 3, 4, 12}) {
+    CAPTURE(k);
+    std::vector<std::vector<double>> V;
+    for (int i = 0; i <= k; ++i) {  // orthonormal by modified Gram-Schmidt, twice
+      std::vector<double> v(n);
+      for (auto& x : v) x = N(rng);
+      for (int pass = 0; pass < 2; ++pass)
+        for (const auto& u : V) {
+          const double c = dot(u, v);
+          for (std::size_t r = 0; r < n; ++r) v[r] -= c * u[r];
+        }
+      const double s = norm(v);
+      for (auto& x : v) x /= s;
+      V.push_back(v);
+    }
+    std::vector<double> w(n), expected_h(k + 1), h(k + 1, 0.0);
+    for (auto& x : w) x = N(rng);
+    for (int i = 0; i <= k; ++i) expected_h[i] = dot(V[i], w);
+    const double before = norm(w);
+    const double after = orthogonalise(V, k, w, h);
+    for (int i = 0; i <= k; ++i) {
+      CHECK(std::abs(dot(V[i], w)) <= 1e-14 * before);
+      CHECK(std::abs(h[i] - expected_h[i]) <= 1e-13 * before);
+    }
+    CHECK(std::abs(after - norm(w)) <= 1e-14 * before);
+    double lost = 0;  // Pythagoras: what left w is what h holds
+    for (double x : h) lost += x * x;
+    CHECK(std::abs(after * after + lost - before * before) <= 1e-12 * before * before);
+  }
+}
