@@ -39,21 +39,9 @@ constexpr std::size_t gs_block = 2048;
 
 namespace {
 
+using fmm::detail::lanes;
+using fmm::detail::sum_lanes;
 using fmm::detail::v8;
-// 8 doubles read or written in place at any address (no alignment, no aliasing rules).
-typedef double v8u __attribute__((vector_size(64), aligned(8), may_alias));
-const v8u& lanes(const double* p) {
-  return *reinterpret_cast<const v8u*>(p);
-}
-v8u& lanes(double* p) {
-  return *reinterpret_cast<v8u*>(p);
-}
-
-double sum_lanes(const v8& v) {
-  double s = 0;
-  for (int i = 0; i < 8; ++i) s += v[i];
-  return s;
-}
 
 // out[i] = v_i . w over one block of rows, four columns against each load of w, in 8-lane
 // accumulators: a plain loop is one scalar sum, which the compiler may not reorder and

@@ -153,6 +153,7 @@ void m2l(const ExpansionTables& t, std::span<const complex> a, complex cs, doubl
 // log term is a0 log|z0|.
 namespace {
 
+using detail::sum_lanes;
 using detail::v8;
 
 // f(std::integral_constant<int, NV>{}) for the vector count NV = ceil(n / 8), 1 <= NV <= Max:
@@ -162,12 +163,6 @@ void with_vectors(std::size_t n, F&& f) {
   if constexpr (NV < Max)
     if (n > 8 * NV) return with_vectors<Max, NV + 1>(n, f);
   f(std::integral_constant<int, NV>{});
-}
-
-double sum_lanes(v8 v) {
-  double s = 0;
-  for (int i = 0; i < 8; ++i) s += v[i];
-  return s;
 }
 
 // One batch of up to 8 NV sources. Each row of B stays in 2 NV registers while k runs
