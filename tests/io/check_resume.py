@@ -48,8 +48,10 @@ import numpy as np
 from check_run import kill_when, mrfluid, text  # beside this file
 
 # Seconds, not more: a coarse solver (the same numbers are compared whatever the accuracy)
-# and the threads of CI.
-FAST = ["--threads", "2", "--set", "solver.accuracy=1e-2"]
+# and the threads of CI; but a fine step, so that the run lasts long enough to be killed
+# or stopped in the middle: at the step's default tolerance the four particles take 16
+# steps in 50 ms, and the kill came after the end on a loaded machine (165 steps, 0.2 s).
+FAST = ["--threads", "2", "--set", "solver.accuracy=1e-2", "--set", "dynamics.tolerance=1e-6"]
 # Frames and checkpoints out of step with each other, so that a kill can fall between a
 # frame and the next checkpoint.
 SETS = ["--set", "dynamics.t_end=1.0", "--set", "output.every=2",
