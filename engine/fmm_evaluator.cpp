@@ -4,6 +4,8 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 #include <mrfluid/engine/detail/buffer.hpp>
 #include <mrfluid/engine/fmm_evaluator.hpp>
 #include <mrfluid/engine/fmm_graph.hpp>
@@ -15,6 +17,23 @@
 
 namespace mrf {
 namespace {
+
+// Whether every value of the non-null arrays in [begin, end) is finite: an exponent of
+// all ones is an infinity or a NaN. Integer tests that vectorise, unlike std::isfinite.
+bool all_finite(const double* a, const double* b, const double* c, std::size_t begin,
+                std::size_t end) {
+  constexpr std::uint64_t exponent = 0x7ff0000000000000ULL;
+  std::uint64_t seen = 0;
+  for (const double* x : {a, b, c}) {
+    if (!x) continue;
+    for (std::size_t i = begin; i < end; ++i) {
+      std::uint64_t bits;
+      std::memcpy(&bits, x + i, sizeof bits);
+      seen |= (bits & exponent) == exponent;
+    }
+  }
+  return !seen;
+}
 
 using fmm::complex;
 using Clock = std::chrono::steady_clock;
@@ -352,31 +371,36 @@ void FmmEvaluator::evaluate(fmm::StrengthsView s, std::span<double> potential,
   P.dipole_x.resize(P.has_dipole ? ns : 0);
   P.dipole_y.resize(P.has_dipole ? ns : 0);
   P.scheduler->execute([&] {
-    // Strengths into tree order, checked on the way (the first bad index is reported).
-    std::atomic<std::size_t> bad{ns};
+    // Strengths into tree order through local pointers (through P, each store could
+    // alias the index and the arrays, and every element reloaded them), then checked
+    // finite over the gathered, contiguous arrays; only a bad one searches for the first
+    // bad caller index, the one reported.
+    const std::int32_t* index = P.tree.src_index.data();
+    const double* q = s.charge.data();
+    const complex* d = s.dipole.data();
+    double* __restrict cq = P.charge.data();
+    double* __restrict dx = P.dipole_x.data();
+    double* __restrict dy = P.dipole_y.data();
+    std::atomic<bool> any_bad{false};
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, ns, 4096), [&](const auto& r) {
-      for (std::size_t i = r.begin(); i < r.end(); ++i) {
-        const std::size_t j = static_cast<std::size_t>(P.tree.src_index[i]);
-        bool ok = true;
-        if (P.has_charge) {
-          P.charge[i] = s.charge[j];
-          ok = ok && std::isfinite(s.charge[j]);
-        }
-        if (P.has_dipole) {
-          P.dipole_x[i] = s.dipole[j].real();
-          P.dipole_y[i] = s.dipole[j].imag();
-          ok = ok && std::isfinite(s.dipole[j].real()) && std::isfinite(s.dipole[j].imag());
-        }
-        if (!ok) {
-          std::size_t cur = bad.load();
-          while (j < cur && !bad.compare_exchange_weak(cur, j)) {
-          }
-        }
-      }
+      if (P.has_charge)
+        for (std::size_t i = r.begin(); i < r.end(); ++i) cq[i] = q[index[i]];
+      if (P.has_dipole)
+        for (std::size_t i = r.begin(); i < r.end(); ++i)
+          dx[i] = d[index[i]].real(), dy[i] = d[index[i]].imag();
+      if (!all_finite(P.has_charge ? cq : nullptr, P.has_dipole ? dx : nullptr,
+                      P.has_dipole ? dy : nullptr, r.begin(), r.end()))
+        any_bad = true;
     });
-    if (bad.load() < ns)
-      throw std::invalid_argument("fmm: source " + std::to_string(bad.load()) +
+    if (any_bad.load()) {
+      std::size_t bad = ns;
+      for (std::size_t j = 0; j < ns && bad == ns; ++j)
+        if ((P.has_charge && !std::isfinite(q[j])) ||
+            (P.has_dipole && !(std::isfinite(d[j].real()) && std::isfinite(d[j].imag()))))
+          bad = j;
+      throw std::invalid_argument("fmm: source " + std::to_string(bad) +
                                   " has a non-finite strength");
+    }
     // Which leaves carry charges, dipoles or both, for the near field.
     P.leaf_strengths.assign(P.tree.cells.size(), 0);
     tbb::parallel_for(std::size_t{0}, P.tree.cells.size(), [&](std::size_t c) {

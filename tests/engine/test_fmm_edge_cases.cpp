@@ -71,6 +71,15 @@ TEST_CASE("fmm: bad input is rejected with a clear message") {
   std::vector<complex> g(3);
   CHECK_THROWS_WITH_AS(f.evaluate({.charge = q}, u, g), doctest::Contains("source 1"),
                        std::invalid_argument);
+  // The first bad one in the caller's order, a NaN or an infinity, charge or dipole.
+  std::vector<double> q3 = {1, 0, INFINITY}, q4 = {1, -INFINITY, NAN};
+  CHECK_THROWS_WITH_AS(f.evaluate({.charge = q3}, u, g), doctest::Contains("source 2"),
+                       std::invalid_argument);
+  CHECK_THROWS_WITH_AS(f.evaluate({.charge = q4}, u, g), doctest::Contains("source 1"),
+                       std::invalid_argument);
+  std::vector<complex> d = {{0, 0}, {0, 0}, {0, NAN}};
+  CHECK_THROWS_WITH_AS(f.evaluate({.charge = {}, .dipole = d}, u, g),
+                       doctest::Contains("source 2"), std::invalid_argument);
   CHECK_THROWS_WITH_AS(f.evaluate({.charge = q2}, u, g), doctest::Contains("charge has 2"),
                        std::invalid_argument);
   CHECK_THROWS_AS(FmmEvaluator({x, y}, {.eps = -1.0}), std::invalid_argument);
