@@ -15,7 +15,7 @@ int order_for(double eps, double theta) {
 
 Parameters parameters_for(double eps) {
   Parameters prm;
-  prm.theta = 0.45;
+  prm.theta = 0.5;
   prm.order = order_for(eps, prm.theta);
   prm.leaf_size = 40;
   return prm;
