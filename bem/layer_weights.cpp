@@ -2,6 +2,7 @@
 #include <cmath>
 #include <mrfluid/bem/gauss_legendre.hpp>
 #include <mrfluid/bem/layer_weights.hpp>
+#include <mrfluid/fmm/detail/clones.hpp>
 #include <numbers>
 #include <stdexcept>
 #include <vector>
@@ -272,6 +273,69 @@ void circle_gradient_correction(complex c, double R, std::span<const complex> un
     const double sign = j % 2 ? -1.0 : 1.0;
     g[j] = complex(sign * (ar * qr - ai * qi), -sign * (ar * qi + ai * qr));
   }
+}
+
+CircleSeries circle_series(std::span<const double> u, complex unit0) {
+  const int n = int(u.size());
+  if (n < 2 || n % 2) throw std::invalid_argument("circle_series: n must be even and >= 2");
+  CircleSeries s;
+  s.n = n, s.unit0 = unit0;
+  // D_m for all m by the twiddles' recurrence across m (e^{2 pi i j m / n} advanced one j
+  // at a time), every loop along m: n^2 multiply-adds that vectorise.
+  std::vector<double> dr(n, 0.0), di(n, 0.0), tr(n, 1.0), ti(n, 0.0), wr(n), wi(n);
+  for (int m = 0; m < n; ++m) {
+    const double a = 2 * std::numbers::pi * m / n;
+    wr[m] = std::cos(a), wi[m] = std::sin(a);
+  }
+  for (int j = 0; j < n; ++j) {
+    const double uj = u[j];
+    for (int m = 0; m < n; ++m) {
+      dr[m] += uj * tr[m], di[m] += uj * ti[m];
+      const double r = tr[m] * wr[m] - ti[m] * wi[m];
+      ti[m] = tr[m] * wi[m] + ti[m] * wr[m], tr[m] = r;
+    }
+  }
+  s.d_half = dr[n / 2];
+  const int L = (n + 7) / 8 * 8;
+  s.re.assign(L, 0.0), s.im.assign(L, 0.0);
+  for (int k = 0; k < n; ++k) {
+    const int m = (k + 1 + n / 2) % n;
+    s.re[k] = dr[m], s.im[k] = di[m];
+  }
+  return s;
+}
+
+MRF_KERNEL_CLONES complex circle_gradient_correction_sum(const CircleSeries& s, complex c, double R,
+                                                         complex z) {
+  using fmm::detail::v8;
+  const complex zeta = R / (z - c);
+  if (!(std::norm(zeta) < 1))
+    throw std::invalid_argument("circle_gradient_correction_sum: the point is not outside");
+  const complex xi = zeta * s.unit0;
+  // sum_k F_k xi^k (F_k = D_{k+1+n/2}) as eight Horner chains in y = xi^8, one per lane,
+  // side by side: one chain of n steps ran at the multiply-adds' latency.
+  alignas(64) double pr[8], pi[8];
+  complex pw = 1.0;
+  for (int r = 0; r < 8; ++r, pw *= xi) pr[r] = pw.real(), pi[r] = pw.imag();
+  const complex y = pw;  // xi^8
+  v8 ar = {}, ai = {};
+  const double yr = y.real(), yi = y.imag();
+  for (int i = int(s.re.size()) / 8 - 1; i >= 0; --i) {
+    const v8 fr = fmm::detail::lanes(s.re.data() + 8 * i);
+    const v8 fi = fmm::detail::lanes(s.im.data() + 8 * i);
+    const v8 nr = ar * yr - ai * yi + fr;
+    ai = ar * yi + ai * yr + fi;
+    ar = nr;
+  }
+  v8 qr = ar * fmm::detail::lanes(pr) - ai * fmm::detail::lanes(pi);
+  v8 qi = ar * fmm::detail::lanes(pi) + ai * fmm::detail::lanes(pr);
+  const complex P = xi * complex(fmm::detail::sum_lanes(qr), fmm::detail::sum_lanes(qi));
+  complex xM = 1.0, b = xi;  // xi^(n/2) by squaring
+  for (int e = s.n / 2; e > 0; e >>= 1, b *= b)
+    if (e & 1) xM *= b;
+  const complex S = s.d_half + 2.0 * P / (1.0 - xM * xM);
+  const complex a = -zeta * xM / (2.0 * double(s.n));
+  return std::conj(a * S);
 }
 
 void point_weights(std::span<const complex> nodes, std::span<const double> ds,

@@ -56,6 +56,24 @@ void arc_weights(complex c, double R, double th1, double th2, complex z, double*
 void circle_gradient_correction(complex c, double R, std::span<const complex> unit, complex z,
                                 std::span<complex> grad);
 
+/// A circle's density u at its n nodes as the series that circle_gradient_correction's
+/// weights sum to: sum_j u_j g_j = conj(a S) with S = D_{n/2} + 2 P(xi) / (1 - xi^n),
+/// P(xi) = sum_{k=1..n} D_{k+n/2} xi^k, D_m = sum_j u_j e^{2 pi i j m / n} (indices mod n),
+/// xi = zeta e^{i theta0}, a = -zeta xi^{n/2} / (2 n): (1 + s)/(1 - s) = 1 + 2 sum s^k, and
+/// D is n-periodic. Computed once per circle and density; then each target costs a
+/// polynomial of degree n instead of n weights and their sum.
+struct CircleSeries {
+  int n = 0;
+  complex unit0;               ///< e^{i theta0}, the first node's direction
+  double d_half = 0;           ///< D_{n/2}
+  std::vector<double> re, im;  ///< D_{k+1+n/2}, k = 0..n-1, zero-padded to a multiple of 8
+};
+CircleSeries circle_series(std::span<const double> u, complex unit0);
+
+/// sum_j u_j (exact_j - point_j) of circle_gradient_correction, from the circle's series:
+/// the same closed form, summed (to rounding).
+complex circle_gradient_correction_sum(const CircleSeries& series, complex c, double R, complex z);
+
 /// What the FMM sums for nodes `nodes` with quadrature weights `ds` (normals `nu` for the
 /// double layer): each node a point source, coincident points left out.
 void point_weights(std::span<const complex> nodes, std::span<const double> ds,

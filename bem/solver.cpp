@@ -374,6 +374,16 @@ void Solver::Impl::observables(SolveResult& r) {
     if (p) *p += pe;
   };
 
+  // Each circle's density as the series its closed-form corrections sum to
+  // (circle_gradient_correction_sum): a particle node near another particle then costs a
+  // polynomial in one variable instead of that circle's n weights and their sum (the
+  // weights were 4 % of the 30 % case's dense phase, more of its late one).
+  std::vector<CircleSeries> series(mesh.elements.size());
+  tbb::parallel_for(std::size_t{0}, mesh.elements.size(), [&](std::size_t ei) {
+    const Element& el = mesh.elements[ei];
+    if (el.kind == Element::Kind::circle && el.count % 2 == 0 && el.count >= 2)
+      series[ei] = circle_series({density.data() + el.begin, el.count}, mesh.nu[el.begin]);
+  });
   std::vector<complex> g_other(np), g_plus(np);
   const complex g0 = applied_gradient();
   // Particle nodes: the field of every source but the particle's own (SPEC §3.1), and
@@ -400,7 +410,11 @@ void Solver::Impl::observables(SolveResult& r) {
       // ... and replace the point sums of other near elements by exact integrals.
       for (auto ei : near_obs.of(t)) {
         const Element& el = mesh.elements[ei];
-        if (el.owner != int(k)) correction(el, t, nullptr, g, pw, gw);
+        if (el.owner == int(k)) continue;
+        if (series[ei].n > 0 && std::norm(mesh.z[t] - el.c) > el.radius * el.radius)
+          g += circle_gradient_correction_sum(series[ei], el.c, el.radius, mesh.z[t]);
+        else
+          correction(el, t, nullptr, g, pw, gw);
       }
       g_other[t] = g;
       g_plus[t] = g + own[t - b] + 0.5 * density[t] * mesh.nu[t];

@@ -137,6 +137,46 @@ TEST_CASE("circle_gradient_correction: exact minus point weights in closed form"
   CHECK_THROWS_AS(circle_gradient_correction(0.0, 1.0, unit, 0.5, g), std::invalid_argument);
 }
 
+TEST_CASE("circle_gradient_correction_sum: the weights applied to a density, from its series") {
+  // Smooth and rough densities (zero mean or not), node counts from 2 to more than one
+  // 8-lane block, rotated nodes; targets from far out to a 1e-6 R gap.
+  const complex c(0.3, -1.1);
+  const double R = 1.3;
+  for (int n : {2, 8, 10, 16, 78, 80, 202}) {
+    for (double theta0 : {0.0, 0.77}) {
+      std::vector<complex> unit(n);
+      std::vector<double> u(n);
+      for (int j = 0; j < n; ++j) {
+        unit[j] = std::polar(1.0, theta0 + 2 * pi * j / n);
+        u[j] = std::cos(2.0 * j * 2 * pi / n) + 0.3 * std::sin(5.1 * j) + (j == 1 ? 2.0 : 0.0);
+      }
+      const CircleSeries series = circle_series(u, unit[0]);
+      double u_scale = 0;
+      for (double x : u) u_scale += std::abs(x);
+      for (double r : {4.0, 1.3, 1.04, 1.001, 1 + 1e-6})
+        for (double angle : {0.1, pi / n, 2.5}) {
+          CAPTURE(n);
+          CAPTURE(theta0);
+          CAPTURE(r);
+          CAPTURE(angle);
+          const complex z = c + r * R * std::polar(1.0, angle);
+          std::vector<complex> w(n);
+          circle_gradient_correction(c, R, unit, z, w);
+          complex want = 0;
+          double scale = 0;
+          for (int j = 0; j < n; ++j) want += u[j] * w[j], scale = std::max(scale, std::abs(w[j]));
+          const complex got = circle_gradient_correction_sum(series, c, R, z);
+          // The weights' own rounding (as above), times the density's size.
+          CHECK(std::abs(got - want) <= 1e-13 * scale * u_scale * (1 + r / (r - 1)));
+        }
+    }
+  }
+  CHECK_THROWS_AS(circle_gradient_correction_sum(circle_series(std::vector<double>(8, 1.0), 1.0),
+                                                 0.0, 1.0, 0.5),
+                  std::invalid_argument);
+  CHECK_THROWS_AS(circle_series(std::vector<double>(7, 1.0), 1.0), std::invalid_argument);
+}
+
 TEST_CASE("circle_point_self_sum: the point sum of a circle's own nodes in closed form") {
   const complex c(0.2, -0.3);
   const double R = 1.7;
