@@ -275,32 +275,59 @@ void circle_gradient_correction(complex c, double R, std::span<const complex> un
   }
 }
 
-CircleSeries circle_series(std::span<const double> u, complex unit0) {
-  const int n = int(u.size());
+namespace {
+
+// e^{2 pi i m / n} for m = 0 .. n/2, per node count and thread: a solve asks for the same
+// few counts once per particle (a sine and cosine per m and circle were 1 % of the late
+// phase of the 30 % case).
+struct Twiddles {
+  std::vector<double> re, im;
+};
+const Twiddles& twiddles(std::size_t n) {
+  thread_local std::vector<Twiddles> tables;
+  if (tables.size() <= n) tables.resize(n + 1);
+  Twiddles& t = tables[n];
+  if (t.re.empty()) {
+    const std::size_t lanes = (n / 2 + 1 + 7) / 8 * 8;  // zeros beyond n/2
+    t.re.assign(lanes, 0.0), t.im.assign(lanes, 0.0);
+    for (std::size_t m = 0; m <= n / 2; ++m) {
+      const double a = 2 * std::numbers::pi * double(m) / double(n);
+      t.re[m] = std::cos(a), t.im[m] = std::sin(a);
+    }
+  }
+  return t;
+}
+
+}  // namespace
+
+MRF_KERNEL_CLONES CircleSeries circle_series(std::span<const double> u, complex unit0) {
+  const int n = int(u.size()), h = n / 2;
   if (n < 2 || n % 2) throw std::invalid_argument("circle_series: n must be even and >= 2");
   CircleSeries s;
   s.n = n, s.unit0 = unit0;
-  // D_m for all m by the twiddles' recurrence across m (e^{2 pi i j m / n} advanced one j
-  // at a time), every loop along m: n^2 multiply-adds that vectorise.
-  std::vector<double> dr(n, 0.0), di(n, 0.0), tr(n, 1.0), ti(n, 0.0), wr(n), wi(n);
-  for (int m = 0; m < n; ++m) {
-    const double a = 2 * std::numbers::pi * m / n;
-    wr[m] = std::cos(a), wi[m] = std::sin(a);
-  }
-  for (int j = 0; j < n; ++j) {
-    const double uj = u[j];
-    for (int m = 0; m < n; ++m) {
-      dr[m] += uj * tr[m], di[m] += uj * ti[m];
-      const double r = tr[m] * wr[m] - ti[m] * wi[m];
-      ti[m] = tr[m] * wi[m] + ti[m] * wr[m], tr[m] = r;
+  // D_m for m = 0 .. n/2 by the twiddles' recurrence (e^{2 pi i j m / n} advanced one j at
+  // a time), every loop along m so that it vectorises; the rest are conjugates, u being
+  // real: D_{n-m} = conj(D_m).
+  const Twiddles& w = twiddles(std::size_t(n));
+  const std::size_t W = w.re.size();  // n/2 + 1, padded to 8-lane vectors
+  thread_local std::vector<double> dr, di, tr, ti;
+  dr.assign(W, 0.0), di.assign(W, 0.0), tr.assign(W, 1.0), ti.assign(W, 0.0);
+  using fmm::detail::lanes;
+  using fmm::detail::v8;
+  for (int j = 0; j < n; ++j)
+    for (std::size_t v = 0; v < W; v += 8) {  // the vectors side by side: no latency chain
+      v8 cr = lanes(tr.data() + v), ci = lanes(ti.data() + v);
+      lanes(dr.data() + v) += u[j] * cr, lanes(di.data() + v) += u[j] * ci;
+      const v8 wr = lanes(w.re.data() + v), wi = lanes(w.im.data() + v);
+      lanes(tr.data() + v) = cr * wr - ci * wi, lanes(ti.data() + v) = cr * wi + ci * wr;
     }
-  }
-  s.d_half = dr[n / 2];
+  s.d_half = dr[h];
   const int L = (n + 7) / 8 * 8;
   s.re.assign(L, 0.0), s.im.assign(L, 0.0);
   for (int k = 0; k < n; ++k) {
-    const int m = (k + 1 + n / 2) % n;
-    s.re[k] = dr[m], s.im[k] = di[m];
+    const int m = (k + 1 + h) % n;
+    s.re[k] = m <= h ? dr[m] : dr[n - m];
+    s.im[k] = m <= h ? di[m] : -di[n - m];
   }
   return s;
 }
