@@ -277,26 +277,29 @@ void circle_gradient_correction(complex c, double R, std::span<const complex> un
 
 namespace {
 
-// e^{2 pi i m / n} for m = 0 .. n/2, per node count and thread: a solve asks for the same
-// few counts once per particle (a sine and cosine per m and circle were 1 % of the late
-// phase of the 30 % case).
+// A table per node count and thread, built on first use: a solve asks for the same few
+// counts once per particle.
+template <class Table>
+const Table& table_for(std::size_t n) {
+  thread_local std::vector<Table> tables;
+  if (tables.size() <= n) tables.resize(n + 1);
+  if (tables[n].empty()) tables[n] = Table(n);
+  return tables[n];
+}
+
+// e^{2 pi i m / n} for m = 0 .. n/2, zeros beyond to a multiple of 8 (a sine and cosine
+// per m and circle were 1 % of the late phase of the 30 % case).
 struct Twiddles {
   std::vector<double> re, im;
-};
-const Twiddles& twiddles(std::size_t n) {
-  thread_local std::vector<Twiddles> tables;
-  if (tables.size() <= n) tables.resize(n + 1);
-  Twiddles& t = tables[n];
-  if (t.re.empty()) {
-    const std::size_t lanes = (n / 2 + 1 + 7) / 8 * 8;  // zeros beyond n/2
-    t.re.assign(lanes, 0.0), t.im.assign(lanes, 0.0);
+  Twiddles() = default;
+  explicit Twiddles(std::size_t n) : re((n / 2 + 1 + 7) / 8 * 8, 0.0), im(re.size(), 0.0) {
     for (std::size_t m = 0; m <= n / 2; ++m) {
       const double a = 2 * std::numbers::pi * double(m) / double(n);
-      t.re[m] = std::cos(a), t.im[m] = std::sin(a);
+      re[m] = std::cos(a), im[m] = std::sin(a);
     }
   }
-  return t;
-}
+  bool empty() const { return re.empty(); }
+};
 
 }  // namespace
 
@@ -308,7 +311,7 @@ MRF_KERNEL_CLONES CircleSeries circle_series(std::span<const double> u, complex 
   // D_m for m = 0 .. n/2 by the twiddles' recurrence (e^{2 pi i j m / n} advanced one j at
   // a time), every loop along m so that it vectorises; the rest are conjugates, u being
   // real: D_{n-m} = conj(D_m).
-  const Twiddles& w = twiddles(std::size_t(n));
+  const Twiddles& w = table_for<Twiddles>(std::size_t(n));
   const std::size_t W = w.re.size();  // n/2 + 1, padded to 8-lane vectors
   thread_local std::vector<double> dr, di, tr, ti;
   dr.assign(W, 0.0), di.assign(W, 0.0), tr.assign(W, 1.0), ti.assign(W, 0.0);
@@ -396,24 +399,21 @@ namespace {
 
 // The circulant weights of a circle's own n equispaced nodes, by offset d = 0 .. n - 1:
 // cot(pi d / n) (0 at d = 0), and 1 / (n tan(pi (n - d) / n)) where n - d is odd (else 0).
-// Kept per node count and thread: a solve asks for the same few counts once per particle,
-// and the tangents were a third of circle_point_self_sum.
+// Kept per node count and thread: the tangents were a third of circle_point_self_sum.
 struct CirculantTables {
   std::vector<double> cot, odd;
-};
-const CirculantTables& circulant_tables(std::size_t n) {
-  thread_local std::vector<CirculantTables> tables;
-  if (tables.size() <= n) tables.resize(n + 1);
-  CirculantTables& t = tables[n];
-  if (t.cot.empty()) {
-    t.cot.assign(n, 0.0), t.odd.assign(n, 0.0);
+  CirculantTables() = default;
+  explicit CirculantTables(std::size_t n) : cot(n, 0.0), odd(n, 0.0) {
     for (std::size_t d = 1; d < n; ++d) {
-      t.cot[d] = 1 / std::tan(std::numbers::pi * double(d) / double(n));
+      cot[d] = 1 / std::tan(std::numbers::pi * double(d) / double(n));
       if ((n - d) % 2)
-        t.odd[d] = 1 / (double(n) * std::tan(std::numbers::pi * double(n - d) / double(n)));
+        odd[d] = 1 / (double(n) * std::tan(std::numbers::pi * double(n - d) / double(n)));
     }
   }
-  return t;
+  bool empty() const { return cot.empty(); }
+};
+const CirculantTables& circulant_tables(std::size_t n) {
+  return table_for<CirculantTables>(n);
 }
 
 // out[t] = sum_{d=1}^{n-1} w[d] eta[(t + d) mod n], on eta laid out twice (no index
