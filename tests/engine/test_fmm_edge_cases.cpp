@@ -78,8 +78,8 @@ TEST_CASE("fmm: bad input is rejected with a clear message") {
   CHECK_THROWS_WITH_AS(f.evaluate({.charge = q4}, u, g), doctest::Contains("source 1"),
                        std::invalid_argument);
   std::vector<complex> d = {{0, 0}, {0, 0}, {0, NAN}};
-  CHECK_THROWS_WITH_AS(f.evaluate({.charge = {}, .dipole = d}, u, g),
-                       doctest::Contains("source 2"), std::invalid_argument);
+  CHECK_THROWS_WITH_AS(f.evaluate({.charge = {}, .dipole = d}, u, g), doctest::Contains("source 2"),
+                       std::invalid_argument);
   CHECK_THROWS_WITH_AS(f.evaluate({.charge = q2}, u, g), doctest::Contains("charge has 2"),
                        std::invalid_argument);
   CHECK_THROWS_AS(FmmEvaluator({x, y}, {.eps = -1.0}), std::invalid_argument);
