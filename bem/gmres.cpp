@@ -110,9 +110,13 @@ double orthogonalise(const std::vector<std::vector<double>>& V, int k, std::span
   auto sweep = [&](auto&& body) {
     tbb::parallel_for(std::size_t{0}, blocks, [&](std::size_t blk) {
       const std::size_t b = blk * gs_block, len = std::min(n, b + gs_block) - b;
-      std::vector<const double*> rows(cols);
+      // The block's rows of every basis vector, without a heap allocation per block.
+      constexpr std::size_t on_stack = 64;
+      const double* stack_rows[on_stack];
+      std::vector<const double*> heap_rows(cols > on_stack ? cols : 0);
+      const double** rows = cols > on_stack ? heap_rows.data() : stack_rows;
       for (std::size_t i = 0; i < cols; ++i) rows[i] = v[i] + b;
-      body(rows.data(), w.data() + b, len, &partial[blk * (cols + 1)]);
+      body(rows, w.data() + b, len, &partial[blk * (cols + 1)]);
     });
   };
   sweep([&](const double* const* rows, double* x, std::size_t len, double* out) {

@@ -191,11 +191,9 @@ MRF_KERNEL_CLONES void m2l_batch(const ExpansionTables& t, const M2LSource* sour
   // alpha_k = â_k r^k, the multipoles transposed into lanes on the way.
   v8 vrr[NV], vri[NV], vdr[NV], vdi[NV], va0[NV], pr[NV], pi[NV];
   for (int v = 0; v < NV; ++v) {
-    for (int i = 0; i < 8; ++i) {
-      const int j = 8 * v + i;
-      vrr[v][i] = rr[j], vri[v][i] = ri[j], vdr[v][i] = dr[j], vdi[v][i] = di[j];
-      va0[v][i] = a0[j];
-    }
+    vrr[v] = detail::lanes(rr + 8 * v), vri[v] = detail::lanes(ri + 8 * v);
+    vdr[v] = detail::lanes(dr + 8 * v), vdi[v] = detail::lanes(di + 8 * v);
+    va0[v] = detail::lanes(a0 + 8 * v);
     pr[v] = vrr[v] * 0.0 + 1.0;
     pi[v] = vrr[v] * 0.0;
   }
