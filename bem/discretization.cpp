@@ -1,3 +1,6 @@
+#include <oneapi/tbb/blocked_range.h>
+#include <oneapi/tbb/parallel_for.h>
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -106,12 +109,14 @@ BoundaryMesh discretize(const Problem& problem, const SolverOptions& options) {
 
   const std::size_t M = problem.particles.size();
   const auto gaps = surface_gaps(problem);
-  mesh.particle_begin.assign(1, 0);
+  // Node counts first, so that the nodes can be written in place, particle by particle in
+  // parallel (a solve's set-up runs this for every stage: 4.6 ms serial for the 30 % case's
+  // 78 000 nodes, mostly sin/cos and the vectors' growth).
+  mesh.particle_begin.assign(M + 1, 0);
+  mesh.nodes_per_particle.resize(M);
   double err = 0, h_panel = std::numeric_limits<double>::infinity();
   for (std::size_t k = 0; k < M; ++k) {
     const auto& p = problem.particles[k];
-    const double lambda = p.contrast();
-    const complex c(p.x, p.y);
     // A wall at distance g acts like an image at gap 2g; g is the cautious choice.
     const double gap = gaps[k] / p.radius;
     int n = options.nodes_per_particle;
@@ -119,33 +124,61 @@ BoundaryMesh discretize(const Problem& problem, const SolverOptions& options) {
     if (options.resolution != 1) n = int(std::ceil(n * options.resolution));
     if (n % 2) ++n;
     n = std::max(n, 8);
-    mesh.nodes_per_particle.push_back(n);
+    mesh.nodes_per_particle[k] = n;
+    mesh.particle_begin[k + 1] = mesh.particle_begin[k] + std::size_t(n);
     const double rho = fourier_decay(gap);
     err = std::max(err, panel ? std::pow(2 * pi / n, 2) : fourier_constant * std::pow(rho, n));
-    if (panel) {
-      h_panel = std::min(h_panel, 2 * pi * p.radius / n);
-      for (int j = 0; j < n; ++j) {
-        Element e{Element::Kind::arc, Layer::single, int(k), std::uint32_t(mesh.z.size()), 1};
-        e.c = c, e.radius = p.radius, e.theta0 = 2 * pi * j / n, e.theta1 = 2 * pi * (j + 1) / n;
-        e.a = c + std::polar(p.radius, e.theta0), e.b = c + std::polar(p.radius, e.theta1);
-        const auto id = std::uint32_t(mesh.elements.size());
-        mesh.elements.push_back(e);
-        const complex nu = std::polar(1.0, 2 * pi * (j + 0.5) / n);
-        add_node(mesh, c + p.radius * nu, nu, 2 * pi * p.radius / n, int(k), lambda, id);
+    if (panel) h_panel = std::min(h_panel, 2 * pi * p.radius / n);
+  }
+  const std::size_t np = mesh.particle_begin[M];
+  // The unit vectors of each node count, shared by all particles with that count: node j
+  // of n at angle 2 pi j / n (fourier), at the middle of arc j (panel).
+  std::vector<std::vector<complex>> unit(1);
+  for (int n : mesh.nodes_per_particle) {
+    if (std::size_t(n) >= unit.size()) unit.resize(std::size_t(n) + 1);
+    auto& u = unit[std::size_t(n)];
+    if (!u.empty()) continue;
+    u.resize(std::size_t(n));
+    for (int j = 0; j < n; ++j)
+      u[std::size_t(j)] = std::polar(1.0, 2 * pi * (j + (panel ? 0.5 : 0.0)) / n);
+  }
+  mesh.z.resize(np), mesh.nu.resize(np), mesh.ds.resize(np);
+  mesh.owner.resize(np), mesh.contrast.resize(np), mesh.element_of_node.resize(np);
+  // Elements: one circle per particle (fourier), or one arc per node (panel).
+  const std::size_t first_element = mesh.elements.size();
+  mesh.elements.resize(first_element + (panel ? np : M));
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, M, 16), [&](const auto& r) {
+    for (std::size_t k = r.begin(); k < r.end(); ++k) {
+      const auto& p = problem.particles[k];
+      const double lambda = p.contrast();
+      const complex c(p.x, p.y);
+      const int n = mesh.nodes_per_particle[k];
+      const std::size_t b = mesh.particle_begin[k];
+      const std::vector<complex>& u = unit[std::size_t(n)];
+      const double ds = 2 * pi * p.radius / n;
+      if (!panel) {
+        Element e{Element::Kind::circle, Layer::single, int(k), std::uint32_t(b), std::uint32_t(n)};
+        e.c = c, e.radius = p.radius, e.theta0 = 0;
+        mesh.elements[first_element + k] = e;
       }
-    } else {
-      Element e{Element::Kind::circle, Layer::single, int(k), std::uint32_t(mesh.z.size()),
-                std::uint32_t(n)};
-      e.c = c, e.radius = p.radius, e.theta0 = 0;
-      const auto id = std::uint32_t(mesh.elements.size());
-      mesh.elements.push_back(e);
       for (int j = 0; j < n; ++j) {
-        const complex nu = std::polar(1.0, 2 * pi * j / n);
-        add_node(mesh, c + p.radius * nu, nu, 2 * pi * p.radius / n, int(k), lambda, id);
+        const std::size_t t = b + std::size_t(j);
+        const auto id = std::uint32_t(first_element + (panel ? t : k));
+        if (panel) {
+          Element e{Element::Kind::arc, Layer::single, int(k), std::uint32_t(t), 1};
+          e.c = c, e.radius = p.radius, e.theta0 = 2 * pi * j / n, e.theta1 = 2 * pi * (j + 1) / n;
+          e.a = c + std::polar(p.radius, e.theta0), e.b = c + std::polar(p.radius, e.theta1);
+          mesh.elements[id] = e;
+        }
+        mesh.z[t] = c + p.radius * u[std::size_t(j)];
+        mesh.nu[t] = u[std::size_t(j)];
+        mesh.ds[t] = ds;
+        mesh.owner[t] = int(k);
+        mesh.contrast[t] = lambda;
+        mesh.element_of_node[t] = id;
       }
     }
-    mesh.particle_begin.push_back(mesh.z.size());
-  }
+  });
   mesh.particle_nodes = mesh.z.size();
   mesh.error_estimate = err;
 
