@@ -10,6 +10,7 @@
 //     chain_id/{step, time, value [frames][N]}
 //   /observables/<name>/{step, time, value [rows]}
 #include <algorithm>
+#include <cstdlib>
 #include <map>
 #include <mrfluid/io/detail/hdf5.hpp>
 #include <mrfluid/io/h5md_writer.hpp>
@@ -31,6 +32,27 @@ auto guarded(const std::filesystem::path& path, F&& f) {
   } catch (const std::runtime_error& e) {
     throw std::runtime_error(path.string() + ": " + e.what());
   }
+}
+
+// File access for the trajectory. A kill can come inside a frame's H5Fflush, after the new
+// chunks and the index that points to them are on disk but before the superblock's end of
+// allocation (EOA) has been rewritten: the file then holds a reference past its recorded
+// end, and HDF5 refuses the frame ("addr overflow") and any later write. Outside SWMR mode
+// (which would leave a killed file unopenable without h5clear) HDF5 orders no metadata
+// writes, so two measures. Allocations come from 1 MiB blocks (metadata and small raw
+// data), so that the EOA moves once per block and not once per frame: a kill at each of
+// 400 write calls of a small run left 60 files unreadable with HDF5's 2 kB blocks, none
+// with these (tests/io/check_resume.py `tear`), for about 1 MiB of unused space in a file.
+// And open() takes the EOA to the end of the file, which is what such a kill left behind.
+// MRFLUID_HDF5_BLOCK_BYTES sets the block size, for the test that tears a file at will.
+detail::h5::Handle trajectory_access() {
+  detail::h5::Handle fapl(H5Pcreate(H5P_FILE_ACCESS), H5Pclose, "file access properties");
+  hsize_t block = hsize_t(1) << 20;
+  if (const char* b = std::getenv("MRFLUID_HDF5_BLOCK_BYTES"))
+    if (const long long v = std::atoll(b); v > 0) block = hsize_t(v);
+  detail::h5::check(H5Pset_meta_block_size(fapl.get(), block), "metadata block size");
+  detail::h5::check(H5Pset_small_data_block_size(fapl.get(), block), "small data block size");
+  return fapl;
 }
 
 }  // namespace
@@ -217,8 +239,9 @@ H5mdWriter H5mdWriter::create(const std::filesystem::path& file, const H5mdHeade
   m->dimension = header.dimension;
   m->time_unit = header.time_unit;
   guarded(file, [&] {
-    m->file = detail::h5::Handle(H5Fcreate(file.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT),
-                                 H5Fclose, "create");
+    m->file = detail::h5::Handle(
+        H5Fcreate(file.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, trajectory_access().get()), H5Fclose,
+        "create");
     write_header(*m, header);
     detail::h5::check(H5Fflush(m->file.get(), H5F_SCOPE_GLOBAL), "flush");
   });
@@ -229,8 +252,11 @@ H5mdWriter H5mdWriter::open(const std::filesystem::path& file) {
   auto m = std::make_unique<Impl>();
   m->path = file;
   guarded(file, [&] {
-    m->file = detail::h5::Handle(H5Fopen(file.c_str(), H5F_ACC_RDWR, H5P_DEFAULT), H5Fclose,
-                                 "open for appending");
+    m->file = detail::h5::Handle(H5Fopen(file.c_str(), H5F_ACC_RDWR, trajectory_access().get()),
+                                 H5Fclose, "open for appending");
+    // EOA = max(EOA, end of file): covers what a kill inside a flush wrote past the
+    // recorded end (above); changes nothing in a file that was closed or flushed whole.
+    detail::h5::check(H5Fincrement_filesize(m->file.get(), 0), "end of allocation");
     open_layout(*m);
   });
   return H5mdWriter(std::move(m));

@@ -46,6 +46,15 @@ foreach(mode kill stop errors dim3)
 endforeach()
 add_test(NAME app_resume_kill0 COMMAND ${check_resume} kill0 ${mrfluid}
                                        ${PROJECT_SOURCE_DIR}/examples/seed-10.toml)
+# A kill at each write call of a few frames (tear_writes.c preloaded). Not under the
+# sanitizers: their runtime must come first in the process, and what is tested is the
+# file HDF5 leaves, not the engine's memory.
+if(NOT MRFLUID_SANITIZE AND NOT MRFLUID_TSAN AND CMAKE_SYSTEM_NAME STREQUAL "Linux")
+  add_library(tear_writes MODULE tear_writes.cpp)
+  target_link_libraries(tear_writes PRIVATE ${CMAKE_DL_LIBS})
+  add_test(NAME app_resume_tear COMMAND ${check_resume} tear ${mrfluid} ${data}/tiny_run.toml
+                                        $<TARGET_FILE:tear_writes>)
+endif()
 find_program(PVPYTHON pvpython)
 if(PVPYTHON)
   add_test(NAME app_run_xdmf COMMAND ${check_resume} xdmf ${mrfluid} ${data}/tiny_run.toml

@@ -18,6 +18,14 @@ switch (ctest runs one mode per test; see CMakeLists.txt).
                                          so nothing is lost: the checkpoint's step is the last
                                          row of observables.csv; --resume ends with the
                                          uninterrupted run's steps and positions, exactly
+  check_resume.py tear MRFLUID CASE SHIM  a run killed at each write call of a few frames in turn
+                                         (SHIM: tear_writes.c, preloaded), among them the
+                                         moments inside a frame's flush where HDF5 leaves a
+                                         reference past the file's recorded end: with the
+                                         writer's blocks no killed file is unreadable; with
+                                         HDF5's own 2 kB blocks some are, and --resume
+                                         repairs every one, ending with the uninterrupted
+                                         run's steps and positions, exactly
   check_resume.py errors MRFLUID CASE    --resume of no directory, of one without a
                                          checkpoint, with a changed config.toml or with a
                                          case file exits 2 with a clear message and changes
@@ -273,6 +281,54 @@ def listing(out):
     return {name: os.path.getmtime(os.path.join(out, name)) for name in os.listdir(out)}
 
 
+def check_tear(exe, case, shim):
+    """A SIGKILL at each write call to trajectory.h5 in a window of a few frames: first with
+    the writer's allocation blocks (every killed file must read whole), then with HDF5's
+    default 2 kB blocks, where a kill inside a frame's flush leaves the superblock's end of
+    allocation behind the frame (h5py: "addr overflow"). Some of those kills must do so,
+    and --resume must bring every one to the uninterrupted run's steps and positions."""
+    with tempfile.TemporaryDirectory() as tmp:
+        reference, out = os.path.join(tmp, "reference"), os.path.join(tmp, "torn")
+        counted = os.path.join(tmp, "writes.txt")
+        env = dict(os.environ, LD_PRELOAD=shim, TEAR_COUNT=counted)
+        p = subprocess.run([exe, "run", case, "--out", reference, *FAST, *SETS], env=env,
+                           capture_output=True, text=True)
+        assert p.returncode == 0, p.stderr
+        total = int(open(counted).read().split()[0])
+        ref_steps, ref_positions, _ = steps_and_positions(reference)
+        first = total // 3  # a few frames in, past the set-up, well before the end
+        for blocks, window, torn_wanted in ((None, 30, False), ("2048", 60, True)):
+            torn = 0
+            for at in range(first, first + window):
+                shutil.rmtree(out, ignore_errors=True)
+                env = dict(os.environ, LD_PRELOAD=shim, TEAR_AT=str(at))
+                env.pop("TEAR_COUNT", None)
+                if blocks:
+                    env["MRFLUID_HDF5_BLOCK_BYTES"] = blocks
+                p = subprocess.run([exe, "run", case, "--out", out, *FAST, *SETS], env=env,
+                                   capture_output=True, text=True)
+                assert p.returncode == -signal.SIGKILL, (at, p.returncode, p.stderr[-2000:])
+                try:
+                    check_readable(out)
+                except (OSError, KeyError, AssertionError) as e:
+                    assert torn_wanted, f"write {at}: the killed trajectory.h5 is unreadable: {e}"
+                    torn += 1
+                resume_env = dict(os.environ)
+                if blocks:
+                    resume_env["MRFLUID_HDF5_BLOCK_BYTES"] = blocks
+                r = subprocess.run([exe, "run", "--resume", out, "--threads", "2"],
+                                   env=resume_env, capture_output=True, text=True)
+                assert r.returncode == 0, (at, r.stderr[-3000:])
+                steps, positions, _ = steps_and_positions(out)
+                assert steps == ref_steps, (at, steps, ref_steps)
+                assert np.array_equal(positions, ref_positions), at
+            sys.stderr.write(f"blocks {blocks or 'of the writer'}: {window} kills from write "
+                             f"{first} of {total}, {torn} left trajectory.h5 unreadable, all "
+                             f"resumed\n")
+            if torn_wanted:
+                assert torn > 0, "no kill tore the file: the test no longer reaches the case"
+
+
 def check_errors(exe, case):
     with tempfile.TemporaryDirectory() as tmp:
         missing = os.path.join(tmp, "missing")
@@ -398,7 +454,7 @@ if __name__ == "__main__":
     mode, exe, case = sys.argv[1:4]
     extra = sys.argv[4:]
     {"kill": check_kill, "kill0": check_kill_before_first_step, "errors": check_errors,
-     "stop": check_stop,
+     "stop": check_stop, "tear": check_tear,
      "dim3": check_dim3,
      "xdmf": check_xdmf}[mode](exe, case, *extra)
     print(f"{mode}: ok")
