@@ -248,8 +248,9 @@ void circle_weights(complex c, double R, double theta0, int n, complex z, int on
   }
 }
 
-void circle_gradient_correction(complex c, double R, std::span<const complex> unit, complex z,
-                                std::span<complex> grad) {
+MRF_KERNEL_CLONES void circle_gradient_correction(complex c, double R,
+                                                  std::span<const complex> unit, complex z,
+                                                  std::span<complex> grad) {
   const std::size_t n = unit.size();
   if (n < 2 || n % 2 || grad.size() < n)
     throw std::invalid_argument("circle_gradient_correction: n must be even and >= 2");
@@ -258,21 +259,31 @@ void circle_gradient_correction(complex c, double R, std::span<const complex> un
     throw std::invalid_argument("circle_gradient_correction: the point is not outside");
   // s_j^M = (zeta e^{i theta_0})^M (-1)^j, since M 2 pi / n = pi.
   const complex sM0 = std::pow(zeta * unit[0], int(n / 2));
-  // In real arithmetic, one real division per node: std::complex's division and
-  // products do not vectorise (this loop was 4 % of the seed's 10 % case).
+  // In real arithmetic, one real division per node, eight nodes at a time: std::complex's
+  // division and products do not vectorise, and a scalar loop waited on each division
+  // (5.5 % of the 30 % case's late phase).
   const complex a = -zeta * sM0 / (2.0 * double(n));  // scale s_0^M
   const double zr = zeta.real(), zi = zeta.imag(), ar = a.real(), ai = a.imag();
-  const complex* __restrict u = unit.data();
-  complex* __restrict g = grad.data();
-  for (std::size_t j = 0; j < n; ++j) {
-    const double sr = zr * u[j].real() - zi * u[j].imag();
-    const double si = zr * u[j].imag() + zi * u[j].real();
-    // (1 + s) / (1 - s) = (1 + s) conj(1 - s) / |1 - s|^2 = (1 - |s|^2 + 2 i Im s) / |1 - s|^2
-    const double inv = 1.0 / ((1 - sr) * (1 - sr) + si * si);
-    const double qr = (1 - sr * sr - si * si) * inv, qi = 2 * si * inv;
-    const double sign = j % 2 ? -1.0 : 1.0;
-    g[j] = complex(sign * (ar * qr - ai * qi), -sign * (ar * qi + ai * qr));
+  const double* __restrict u = reinterpret_cast<const double*>(unit.data());
+  double* __restrict g = reinterpret_cast<double*>(grad.data());
+  // (1 + s) / (1 - s) = (1 + s) conj(1 - s) / |1 - s|^2 = (1 - |s|^2 + 2 i Im s) / |1 - s|^2,
+  // times (-1)^j a.
+  auto node = [&](auto ur, auto ui, auto sign, auto& gr, auto& gi) {
+    const auto sr = zr * ur - zi * ui, si = zr * ui + zi * ur;
+    const auto inv = 1.0 / ((1 - sr) * (1 - sr) + si * si);
+    const auto qr = (1 - sr * sr - si * si) * inv, qi = 2 * si * inv;
+    gr = sign * (ar * qr - ai * qi), gi = -sign * (ar * qi + ai * qr);
+  };
+  using fmm::detail::v8;
+  const v8 alternate = {1, -1, 1, -1, 1, -1, 1, -1};  // (-1)^j from a multiple of 8
+  std::size_t j = 0;
+  for (; j + 8 <= n; j += 8) {
+    v8 ur, ui, gr, gi;
+    for (int i = 0; i < 8; ++i) ur[i] = u[2 * (j + i)], ui[i] = u[2 * (j + i) + 1];
+    node(ur, ui, alternate, gr, gi);
+    for (int i = 0; i < 8; ++i) g[2 * (j + i)] = gr[i], g[2 * (j + i) + 1] = gi[i];
   }
+  for (; j < n; ++j) node(u[2 * j], u[2 * j + 1], j % 2 ? -1.0 : 1.0, g[2 * j], g[2 * j + 1]);
 }
 
 namespace {
