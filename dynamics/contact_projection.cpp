@@ -1,3 +1,5 @@
+#include <oneapi/tbb/parallel_for.h>
+
 #include <Eigen/OrderingMethods>
 #include <Eigen/Sparse>
 #include <algorithm>
@@ -244,20 +246,17 @@ bool interior_point(std::span<const ContactRow> rows, std::span<const Vec2> u0, 
   return true;
 }
 
-}  // namespace
-
-double project_on_contacts(std::span<const ContactRow> rows, std::span<Vec2> u, double tolerance,
-                           ProjectionStats* stats) {
-  ProjectionStats local;
-  ProjectionStats& st = stats ? *stats : local;
-  st = {};
+// One connected programme (its rows share no particle with any other's): u0 is u on
+// entry, for all particles; only the rows' particles change.
+void project_component(std::span<const ContactRow> rows, std::span<const Vec2> u0,
+                       std::span<Vec2> u, double tol, ProjectionStats& st) {
   const std::size_t m = rows.size();
-  if (m == 0) return -std::numeric_limits<double>::infinity();
-  const std::vector<Vec2> u0(u.begin(), u.end());
-  double scale = 0;
-  for (const auto& x : u0) scale = std::max({scale, std::abs(x[0]), std::abs(x[1])});
-  for (const auto& r : rows) scale = std::max(scale, std::abs(r.a));
-  const double tol = tolerance > 0 ? tolerance : 1e-12 * scale;
+  std::vector<std::size_t> touched;
+  for (const auto& r : rows)
+    for (const std::size_t k : {r.k, r.l})
+      if (k != ContactRow::wall) touched.push_back(k);
+  std::sort(touched.begin(), touched.end());
+  touched.erase(std::unique(touched.begin(), touched.end()), touched.end());
 
   // Projected Gauss-Seidel on the multipliers: each row in turn gets the multiplier that
   // makes it hold given the others, never negative (a contact pushes, it does not pull).
@@ -277,34 +276,98 @@ double project_on_contacts(std::span<const ContactRow> rows, std::span<Vec2> u, 
   // when the rows also hold after it.
   auto swept_to_tolerance = [&] { return sweep() <= tol && worst_violation(rows, u) <= tol; };
   for (int s = 0; s < 50; ++s)
-    if (swept_to_tolerance()) return worst_violation(rows, u);
+    if (swept_to_tolerance()) return;
   // Where the interior point fails, the sweeps go on from here: their multipliers are
   // never negative and each sweep brings them nearer the optimum.
   const std::vector<double> lambda_swept = lambda;
-  const std::vector<Vec2> u_swept(u.begin(), u.end());
+  std::vector<Vec2> u_swept(touched.size());
+  for (std::size_t j = 0; j < touched.size(); ++j) u_swept[j] = u[touched[j]];
   // With no row's allowance negative, u = 0 is feasible: the nearest u is no further
   // from u0 than u0 is from 0 (a check on what round-off may have done).
   bool zero_feasible = true;
   for (const auto& r : rows) zero_feasible = zero_feasible && r.a >= 0;
   double bound = 0;
-  for (const auto& x : u0) bound += x[0] * x[0] + x[1] * x[1];
+  for (const std::size_t k : touched) bound += u0[k][0] * u0[k][0] + u0[k][1] * u0[k][1];
   if (interior_point(rows, u0, u, tol, st.newton_steps)) {
     const double worst = worst_violation(rows, u);
     double distance = 0;
-    for (std::size_t k = 0; k < u.size(); ++k)
+    for (const std::size_t k : touched)
       distance += std::pow(u[k][0] - u0[k][0], 2) + std::pow(u[k][1] - u0[k][1], 2);
     if (worst <= tol && (!zero_feasible || distance <= bound * (1 + 1e-12))) {
       st.interior_point = true;
-      return worst;
+      return;
     }
   }
   // Round-off kept the interior point from the tolerance: sweep on from the sweeps' own
   // multipliers, as long as it takes.
   st.fallback = true;
-  std::copy(u_swept.begin(), u_swept.end(), u.begin());
+  for (std::size_t j = 0; j < touched.size(); ++j) u[touched[j]] = u_swept[j];
   lambda = lambda_swept;
   for (int s = 0; s < 100000; ++s)
     if (swept_to_tolerance()) break;
+}
+
+}  // namespace
+
+double project_on_contacts(std::span<const ContactRow> rows, std::span<Vec2> u, double tolerance,
+                           ProjectionStats* stats) {
+  ProjectionStats local;
+  ProjectionStats& st = stats ? *stats : local;
+  st = {};
+  const std::size_t m = rows.size();
+  if (m == 0) return -std::numeric_limits<double>::infinity();
+  const std::vector<Vec2> u0(u.begin(), u.end());
+  double scale = 0;
+  for (const auto& x : u0) scale = std::max({scale, std::abs(x[0]), std::abs(x[1])});
+  for (const auto& r : rows) scale = std::max(scale, std::abs(r.a));
+  const double tol = tolerance > 0 ? tolerance : 1e-12 * scale;
+
+  // The programme splits into the contact graph's connected components, which share no
+  // particle: each is solved on its own, and side by side. Most are a few particles that
+  // the sweeps settle at once; only the few jammed clusters need the interior point, on
+  // their own rows (until 2026-12-24 one slow cluster sent every row of the projection
+  // through it, 94 % of the projections in the seed's 30 % case).
+  std::vector<std::size_t> root(u.size());
+  for (std::size_t k = 0; k < root.size(); ++k) root[k] = k;
+  auto find = [&](std::size_t k) {
+    while (root[k] != k) k = root[k] = root[root[k]];
+    return k;
+  };
+  for (const auto& r : rows)
+    if (r.l != ContactRow::wall) root[find(r.k)] = find(r.l);
+  // Components numbered in the order of their first row, their rows in the given order:
+  // the same programmes whatever the threads.
+  std::vector<std::size_t> component(u.size(), m), first;
+  std::vector<std::size_t> count;
+  for (const auto& r : rows) {
+    const std::size_t c = find(r.k);
+    if (component[c] == m) component[c] = count.size(), count.push_back(0);
+    ++count[component[c]];
+  }
+  if (count.size() == 1) {
+    project_component(rows, u0, u, tol, st);
+    return worst_violation(rows, u);
+  }
+  std::vector<std::size_t> offset(count.size() + 1, 0);
+  for (std::size_t c = 0; c < count.size(); ++c) offset[c + 1] = offset[c] + count[c];
+  std::vector<ContactRow> grouped(m);
+  std::vector<std::size_t> fill(offset.begin(), offset.end() - 1);
+  for (const auto& r : rows) grouped[fill[component[find(r.k)]]++] = r;
+  std::vector<ProjectionStats> each(count.size());
+  // The largest first, so that the jammed cluster does not start last.
+  std::vector<std::size_t> by_size(count.size());
+  for (std::size_t c = 0; c < by_size.size(); ++c) by_size[c] = c;
+  std::stable_sort(by_size.begin(), by_size.end(),
+                   [&](std::size_t x, std::size_t y) { return count[x] > count[y]; });
+  tbb::parallel_for(std::size_t{0}, by_size.size(), [&](std::size_t i) {
+    const std::size_t c = by_size[i];
+    project_component({grouped.data() + offset[c], count[c]}, u0, u, tol, each[c]);
+  });
+  for (const auto& e : each) {
+    st.sweeps += e.sweeps, st.newton_steps += e.newton_steps;
+    st.interior_point = st.interior_point || e.interior_point;
+    st.fallback = st.fallback || e.fallback;
+  }
   return worst_violation(rows, u);
 }
 

@@ -17,6 +17,8 @@
 // then 60 000 sweeps, 3-6 s a projection). So 50 sweeps are followed by a primal-dual
 // interior point method, whose Newton systems (I + J^T D J) stay positive definite
 // however degenerate the rows; the sweeps go on only if round-off stops it short.
+// The programme's connected components (rows that share no particle) are solved apart
+// and side by side: only the jammed clusters reach the interior point.
 #include <cstddef>
 #include <limits>
 #include <mrfluid/bem/solver.hpp>
@@ -32,13 +34,14 @@ struct ContactRow {
 };
 
 /// How a programme was solved, for tests and profiles: Gauss-Seidel sweeps (those before
-/// the interior point and any after it), the interior point's Newton steps, and whether its
-/// answer was the one returned.
+/// the interior point and any after it) and the interior point's Newton steps, summed over
+/// the programme's connected components, and whether its answer was the one returned for
+/// any of them.
 struct ProjectionStats {
   int sweeps = 0;
   int newton_steps = 0;
-  bool interior_point = false;  ///< the interior point's answer was returned
-  bool fallback = false;        ///< it stopped short, and the sweeps went on
+  bool interior_point = false;  ///< the interior point's answer was returned (a component)
+  bool fallback = false;        ///< it stopped short, and the sweeps went on (a component)
 };
 
 /// ProjectionStats summed over the projections of a run (Simulation::Work, summary.json's

@@ -157,21 +157,22 @@ struct Simulation::Impl {
     } catch (const std::invalid_argument&) {
       return e;  // a particle through a wall or another: not admissible
     }
-    const auto t0 = clock_type::now();
-    e.v = e.solve.forces;
-    e.U_rep = add_repulsion(p, rep, e.v);
-    e.v_raw = e.v;
-    project_velocities(p, contacts, e.v, &work.contacts);
-    work.repulsion_and_projection += std::chrono::duration<double>(clock_type::now() - t0).count();
+    timed([&] {
+      e.v = e.solve.forces;
+      e.U_rep = add_repulsion(p, rep, e.v);
+      e.v_raw = e.v;
+      project_velocities(p, contacts, e.v, &work.contacts);
+    });
     e.ok = true;
     return e;
   }
 
-  // The contact work outside the solves, for the time split.
+  // The contact work outside the solves, for the time split, on the solver's threads
+  // (the projection solves its clusters side by side).
   template <class F>
   void timed(F&& f) const {
     const auto t0 = clock_type::now();
-    f();
+    solver.scheduler->execute(f);
     work.repulsion_and_projection += std::chrono::duration<double>(clock_type::now() - t0).count();
   }
 
@@ -465,7 +466,7 @@ Simulation::Simulation(const bem::Problem& initial, bem::SolverOptions solver,
   m.rep = {options.repulsion_A, options.repulsion_beta};
   // Start admissible: push particles closer than gap_min apart (a random placement or a
   // file may put them anywhere above contact).
-  project_positions(m.problem, options.gap_min, &m.work.contacts);
+  m.timed([&] { project_positions(m.problem, options.gap_min, &m.work.contacts); });
   m.contacts = find_contacts(m.problem, options.gap_min, m.contact(), 0, {});
   m.current = m.evaluate(m.problem, {}, true);
   if (!m.current.ok) throw std::invalid_argument("initial configuration is not admissible");

@@ -294,3 +294,55 @@ TEST_CASE("a large cluster pulled together: the nearest velocities, as sweeps to
   CHECK(std::abs(f - f_ref) <= 1e-10 * f_ref);
   CHECK(apart <= 1e-6 * scale);
 }
+
+TEST_CASE("separate clusters are separate programmes: each solved as if alone") {
+  // The 7 x 12 packing pressed onto the wall (the interior point's case) and, far from
+  // it, an approaching pair and a particle against the top wall: projected together or
+  // each alone, every particle gets the same velocity, and the pair is not sent through
+  // the interior point with the packing.
+  auto p = packing(7, 12, 0.04);
+  const std::size_t P = p.particles.size();
+  const auto contacts = dynamics::find_contacts(p, 0.04, 0.041, 0, {});
+  std::vector<ContactRow> packed;
+  for (const auto& [k, l] : contacts.pairs) {
+    const double dx = p.particles[l].x - p.particles[k].x, dy = p.particles[l].y - p.particles[k].y;
+    const double d = std::hypot(dx, dy);
+    packed.push_back({.k = k, .l = l, .n = {dx / d, dy / d}, .a = 0});
+  }
+  for (const auto& [k, side_index] : contacts.walls)
+    packed.push_back({.k = k, .n = {0, -1}, .a = 0});
+  const std::vector<ContactRow> pair{{.k = P, .l = P + 1, .n = {1, 0}, .a = 0.25}};
+  const std::vector<ContactRow> wall{{.k = P + 2, .n = {0, 1}, .a = 0}};
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> side(-0.3, 0.3);
+  std::vector<Vec2> v0(P + 3);
+  for (auto& v : v0) v = {side(rng), -1.0 + side(rng)};
+  v0[P] = {1.0, 0.1}, v0[P + 1] = {-1.0, 0.2}, v0[P + 2] = {0.3, 2.0};
+  const double tol = 1e-12 * 2;  // as each alone would take it from its largest |u0|
+  std::vector<ContactRow> all = packed;
+  all.insert(all.end(), pair.begin(), pair.end());
+  all.insert(all.begin() + 10, wall.begin(), wall.end());  // components need not be contiguous
+  auto together = v0;
+  dynamics::ProjectionStats st;
+  CHECK(dynamics::project_on_contacts(all, together, tol, &st) <= tol);
+  CHECK(st.interior_point);
+  auto alone = v0;
+  dynamics::ProjectionStats st_packed, st_pair, st_wall;
+  dynamics::project_on_contacts(packed, alone, tol, &st_packed);
+  dynamics::project_on_contacts(pair, alone, tol, &st_pair);
+  dynamics::project_on_contacts(wall, alone, tol, &st_wall);
+  CHECK(st_packed.interior_point);
+  CHECK(!st_pair.interior_point);
+  CHECK(st.sweeps == st_packed.sweeps + st_pair.sweeps + st_wall.sweeps);
+  CHECK(st.newton_steps == st_packed.newton_steps);
+  for (std::size_t k = 0; k < v0.size(); ++k) {
+    CHECK(together[k][0] == alone[k][0]);
+    CHECK(together[k][1] == alone[k][1]);
+  }
+  // The pair closes in at its allowance, 0.25, each losing half the excess; the particle
+  // at the top wall stops there.
+  CHECK(together[P + 1][0] - together[P][0] == doctest::Approx(-0.25));
+  CHECK(together[P][0] == doctest::Approx(1.0 - 0.875));
+  CHECK(together[P + 2][1] == doctest::Approx(0.0).epsilon(1e-12));
+  check_feasible(all, v0, together, tol);
+}
