@@ -182,16 +182,17 @@ Solver::Solver(const Problem& problem, SolverOptions options) : impl_(std::make_
   m.scheduler =
       options.scheduler ? options.scheduler : std::make_shared<engine::Scheduler>(options.threads);
   // GMRES's residual is relative to the whole right-hand side, while the force on one
-  // particle answers to the residual on that particle, which can hold all of it: a third
-  // of the accuracy per particle is accuracy / (3 sqrt(M)) overall. (At 1e-4 without
-  // the sqrt(M), 1024 random particles had forces off by 1.7e-4; with accuracy /
-  // sqrt(M), by up to 0.6 of the accuracy. With the third, the largest force error over
-  // random and chained suspensions of 170-1024 particles at 1e-3..1e-6 is 0.15 of the
-  // accuracy, and a tenth instead costs 1-3 more iterations for 0.02-0.07: perf/RESULTS.md.)
+  // particle answers to the residual on that particle, which can hold all of it: the
+  // accuracy per particle is accuracy / sqrt(M) overall. (At 1e-4 without the sqrt(M),
+  // 1024 random particles had forces off by 1.7e-4.) Measured over random and chained
+  // suspensions of 170-1024 particles at 1e-3..1e-6 (2026-12-24), the largest force error
+  // is then 0.15-0.6 of the accuracy. A third of it (the default until 2026-12-24) kept
+  // them to 0.05-0.17, for 23-25 % more GMRES iterations in the dynamics and the same
+  // steps: perf/RESULTS.md.
   const double particles = std::max<double>(1.0, double(problem.particles.size()));
   m.tolerance = options.tolerance > 0
                     ? options.tolerance
-                    : std::max(1e-13, options.accuracy / (3 * std::sqrt(particles)));
+                    : std::max(1e-13, options.accuracy / std::sqrt(particles));
   m.eps_fmm = std::clamp(0.1 * std::min(m.tolerance, options.accuracy), 1e-14, 1e-3);
   m.eps_near = std::clamp(1e-2 * std::min(m.tolerance, options.accuracy), 1e-15, 1e-4);
   const auto start = clock::now();

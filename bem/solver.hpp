@@ -52,7 +52,7 @@ struct SolverOptions {
   /// Target relative accuracy of the forces; sets resolution, FMM accuracy and, when
   /// `tolerance` is 0, the GMRES tolerance.
   double accuracy = 1e-6;
-  /// GMRES relative residual; 0: accuracy / (3 sqrt(particles)).
+  /// GMRES relative residual; 0: accuracy / sqrt(particles).
   double tolerance = 0;
   /// Block-Jacobi over clusters of particles closer than `cluster_gap` radii (at most
   /// `cluster_size` particles each); 0, the default, turns it off. 0.25 makes an
