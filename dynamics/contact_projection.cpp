@@ -337,7 +337,7 @@ double project_on_contacts(std::span<const ContactRow> rows, std::span<Vec2> u, 
     if (r.l != ContactRow::wall) root[find(r.k)] = find(r.l);
   // Components numbered in the order of their first row, their rows in the given order:
   // the same programmes whatever the threads.
-  std::vector<std::size_t> component(u.size(), m), first;
+  std::vector<std::size_t> component(u.size(), m);
   std::vector<std::size_t> count;
   for (const auto& r : rows) {
     const std::size_t c = find(r.k);
