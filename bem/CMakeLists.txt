@@ -2,7 +2,7 @@ find_package(Eigen3 REQUIRED NO_MODULE)
 
 add_library(mrfluid_bem
   problem.cpp cell_grid.cpp gauss_legendre.cpp layer_weights.cpp discretization.cpp
-  near_field.cpp preconditioner.cpp gmres.cpp solver.cpp density_field.cpp)
+  near_field.cpp preconditioner.cpp gmres.cpp solver.cpp density_field.cpp disjoint_sets.cpp)
 add_library(mrfluid::bem ALIAS mrfluid_bem)
 set_target_properties(mrfluid_bem PROPERTIES EXPORT_NAME bem OUTPUT_NAME mrfluid_bem)
 target_include_directories(mrfluid_bem PUBLIC $<BUILD_INTERFACE:${MRFLUID_INCLUDE_DIR}>

@@ -4,9 +4,9 @@
 #include <algorithm>
 #include <cmath>
 #include <memory>
+#include <mrfluid/bem/disjoint_sets.hpp>
 #include <mrfluid/bem/preconditioner.hpp>
 #include <numbers>
-#include <numeric>
 
 namespace mrf::bem {
 
@@ -24,22 +24,19 @@ struct ClusterPreconditioner::Impl {
 
 namespace {
 
-// Union-find that never lets a set grow past `cap` particles or `cap_unknowns` unknowns.
+// Clusters of particles that never grow past `cap` particles or `cap_unknowns` unknowns.
 struct Clusters {
-  std::vector<std::size_t> parent, size, unknowns;
+  DisjointSets sets;
+  std::vector<std::size_t> unknowns;  // per representative
   explicit Clusters(std::vector<std::size_t> weights)
-      : parent(weights.size()), size(weights.size(), 1), unknowns(std::move(weights)) {
-    std::iota(parent.begin(), parent.end(), std::size_t{0});
-  }
-  std::size_t find(std::size_t i) {
-    while (parent[i] != i) i = parent[i] = parent[parent[i]];
-    return i;
-  }
+      : sets(weights.size()), unknowns(std::move(weights)) {}
   void join(std::size_t a, std::size_t b, std::size_t cap, std::size_t cap_unknowns) {
-    a = find(a), b = find(b);
-    if (a == b || size[a] + size[b] > cap || unknowns[a] + unknowns[b] > cap_unknowns) return;
-    if (size[a] < size[b]) std::swap(a, b);
-    parent[b] = a, size[a] += size[b], unknowns[a] += unknowns[b];
+    a = sets.find(a), b = sets.find(b);
+    if (a == b || sets.size_of(a) + sets.size_of(b) > cap ||
+        unknowns[a] + unknowns[b] > cap_unknowns)
+      return;
+    const std::size_t n = unknowns[a] + unknowns[b];
+    unknowns[sets.join(a, b)] = n;
   }
 };
 
@@ -75,7 +72,7 @@ ClusterPreconditioner::ClusterPreconditioner(const Problem& problem, const Bound
   for (const auto& p : pairs)
     sets.join(p.k, p.l, std::size_t(std::max(1, options.max_particles)), options.max_unknowns);
   std::vector<std::vector<std::size_t>> members(M);
-  for (std::size_t k = 0; k < M; ++k) members[sets.find(k)].push_back(k);
+  for (std::size_t k = 0; k < M; ++k) members[sets.sets.find(k)].push_back(k);
   for (auto& m : members) {
     if (m.size() < 2) continue;
     Impl::Block b;

@@ -4,6 +4,7 @@
 #include <Eigen/Sparse>
 #include <algorithm>
 #include <cmath>
+#include <mrfluid/bem/disjoint_sets.hpp>
 #include <mrfluid/dynamics/contact_projection.hpp>
 #include <vector>
 
@@ -327,20 +328,15 @@ double project_on_contacts(std::span<const ContactRow> rows, std::span<Vec2> u, 
   // the sweeps settle at once; only the few jammed clusters need the interior point, on
   // their own rows (until 2026-12-24 one slow cluster sent every row of the projection
   // through it, 94 % of the projections in the seed's 30 % case).
-  std::vector<std::size_t> root(u.size());
-  for (std::size_t k = 0; k < root.size(); ++k) root[k] = k;
-  auto find = [&](std::size_t k) {
-    while (root[k] != k) k = root[k] = root[root[k]];
-    return k;
-  };
+  bem::DisjointSets sets(u.size());
   for (const auto& r : rows)
-    if (r.l != ContactRow::wall) root[find(r.k)] = find(r.l);
+    if (r.l != ContactRow::wall) sets.join(r.k, r.l);
   // Components numbered in the order of their first row, their rows in the given order:
   // the same programmes whatever the threads.
   std::vector<std::size_t> component(u.size(), m);
   std::vector<std::size_t> count;
   for (const auto& r : rows) {
-    const std::size_t c = find(r.k);
+    const std::size_t c = sets.find(r.k);
     if (component[c] == m) component[c] = count.size(), count.push_back(0);
     ++count[component[c]];
   }
@@ -352,7 +348,7 @@ double project_on_contacts(std::span<const ContactRow> rows, std::span<Vec2> u, 
   for (std::size_t c = 0; c < count.size(); ++c) offset[c + 1] = offset[c] + count[c];
   std::vector<ContactRow> grouped(m);
   std::vector<std::size_t> fill(offset.begin(), offset.end() - 1);
-  for (const auto& r : rows) grouped[fill[component[find(r.k)]]++] = r;
+  for (const auto& r : rows) grouped[fill[component[sets.find(r.k)]]++] = r;
   std::vector<ProjectionStats> each(count.size());
   // The largest first, so that the jammed cluster does not start last.
   std::vector<std::size_t> by_size(count.size());

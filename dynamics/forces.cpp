@@ -3,9 +3,9 @@
 #include <cmath>
 #include <complex>
 #include <limits>
+#include <mrfluid/bem/disjoint_sets.hpp>
 #include <mrfluid/dynamics/contact_projection.hpp>
 #include <mrfluid/dynamics/forces.hpp>
-#include <numeric>
 
 namespace mrf::dynamics {
 namespace {
@@ -183,16 +183,11 @@ double project_positions(bem::Problem& p, double gap_min, ProjectionTally* tally
 ChainStatistics chain_statistics(const bem::Problem& p, double bond) {
   const std::size_t M = p.particles.size();
   ChainStatistics s;
-  std::vector<std::size_t> parent(M);
-  std::iota(parent.begin(), parent.end(), std::size_t{0});
-  auto find = [&](std::size_t i) {
-    while (parent[i] != i) i = parent[i] = parent[parent[i]];
-    return i;
-  };
+  bem::DisjointSets sets(M);
   const auto pairs = bem::close_pairs(p, bond);
   double cos2 = 0;
   for (const auto& c : pairs) {
-    parent[find(c.k)] = find(c.l);
+    sets.join(c.k, c.l);
     const complex d = centre(p.particles[c.l]) - centre(p.particles[c.k]);
     cos2 += std::norm(d.imag()) / std::norm(d);
   }
@@ -200,7 +195,7 @@ ChainStatistics chain_statistics(const bem::Problem& p, double bond) {
   s.id.assign(M, -1);
   std::vector<int> size;
   for (std::size_t k = 0; k < M; ++k) {
-    const std::size_t r = find(k);
+    const std::size_t r = sets.find(k);
     if (s.id[r] < 0) s.id[r] = int(size.size()), size.push_back(0);
     s.id[k] = s.id[r];
     ++size[s.id[k]];

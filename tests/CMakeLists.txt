@@ -41,6 +41,7 @@ add_subdirectory(io)  # test_io_config's data paths; end-to-end tests of the mrf
 mrfluid_test(test_bem_two_disks bem/test_two_disks.cpp)
 mrfluid_test(test_bem_box bem/test_box.cpp)
 mrfluid_test(test_bem_density_field bem/test_density_field.cpp)
+mrfluid_test(test_bem_disjoint_sets bem/test_disjoint_sets.cpp)
 # The slow cases of test_dynamics as tests of their own, so that ctest -j runs them
 # side by side.
 mrfluid_test_executable(test_dynamics dynamics/test_dynamics.cpp)
