@@ -34,8 +34,9 @@ double seconds_since(clock::time_point t0) {
 constexpr double inv_2pi = 0.5 / std::numbers::pi;
 
 // Whether `plan` (lent by a nearby configuration's solver) can move to `points`: as
-// many nodes, the same FMM parameters and scheduler, and every node within `shift` of
-// where the plan holds it. Nodes that jumped (a particle's resolution changed, so every
+// many nodes, the same tree parameters and scheduler, expansions of at least the order
+// `eps` asks for (evaluations cut them to it), and every node within `shift` of where
+// the plan holds it. Nodes that jumped (a particle's resolution changed, so every
 // later node's index shifted) would leave a tree of wide cells behind them.
 bool can_move(const FmmEvaluator* plan, fmm::PointsView points, double eps,
               const std::shared_ptr<engine::Scheduler>& scheduler, double shift) {
@@ -43,7 +44,7 @@ bool can_move(const FmmEvaluator* plan, fmm::PointsView points, double eps,
       plan->n_sources() != points.size())
     return false;
   const fmm::Parameters a = plan->parameters(), b = fmm::parameters_for(eps);
-  if (a.order != b.order || a.leaf_size != b.leaf_size || a.theta != b.theta) return false;
+  if (a.order < b.order || a.leaf_size != b.leaf_size || a.theta != b.theta) return false;
   const fmm::Quadtree& t = plan->tree();
   const double s2 = shift * shift;
   for (std::size_t i = 0; i < t.n_src(); ++i) {
@@ -109,7 +110,9 @@ struct Solver::Impl {
     fmm::StrengthsView s;
     if (np && singles) s.charge = charge;
     if (has_walls() && dipoles) s.dipole = dipole;
-    fmm->evaluate(s, pot, grad, slack > 1 ? eps_fmm * slack : 0.0);
+    // At this solve's own accuracy even when the plan was lent by a tighter solve (a
+    // step's start lending to inner stages of a looser stage_accuracy).
+    fmm->evaluate(s, pot, grad, eps_fmm * std::max(slack, 1.0));
   }
 
   // The integral operators of SPEC §2.2.
@@ -181,18 +184,7 @@ Solver::Solver(const Problem& problem, SolverOptions options) : impl_(std::make_
   m.options = options;
   m.scheduler =
       options.scheduler ? options.scheduler : std::make_shared<engine::Scheduler>(options.threads);
-  // GMRES's residual is relative to the whole right-hand side, while the force on one
-  // particle answers to the residual on that particle, which can hold all of it: the
-  // accuracy per particle is accuracy / sqrt(M) overall. (At 1e-4 without the sqrt(M),
-  // 1024 random particles had forces off by 1.7e-4.) Measured over random and chained
-  // suspensions of 170-1024 particles at 1e-3..1e-6 (2026-12-24), the largest force error
-  // is then 0.15-0.6 of the accuracy. A third of it (the default until 2026-12-24) kept
-  // them to 0.05-0.17, for 23-25 % more GMRES iterations in the dynamics and the same
-  // steps: perf/RESULTS.md.
-  const double particles = std::max<double>(1.0, double(problem.particles.size()));
-  m.tolerance = options.tolerance > 0
-                    ? options.tolerance
-                    : std::max(1e-13, options.accuracy / std::sqrt(particles));
+  m.tolerance = gmres_tolerance(options, problem.particles.size());
   m.eps_fmm = std::clamp(0.1 * std::min(m.tolerance, options.accuracy), 1e-14, 1e-3);
   m.eps_near = std::clamp(1e-2 * std::min(m.tolerance, options.accuracy), 1e-15, 1e-4);
   const auto start = clock::now();
@@ -308,6 +300,19 @@ SolveResult Solver::solve(std::span<const double> warm_start) {
     r.times.observables = seconds_since(t0);
   });
   return r;
+}
+
+double gmres_tolerance(const SolverOptions& options, std::size_t particles) {
+  // GMRES's residual is relative to the whole right-hand side, while the force on one
+  // particle answers to the residual on that particle, which can hold all of it: the
+  // accuracy per particle is accuracy / sqrt(M) overall. (At 1e-4 without the sqrt(M),
+  // 1024 random particles had forces off by 1.7e-4.) Measured over random and chained
+  // suspensions of 170-1024 particles at 1e-3..1e-6 (2026-12-24), the largest force error
+  // is then 0.15-0.6 of the accuracy. A third of it (the default until 2026-12-24) kept
+  // them to 0.05-0.17, for 23-25 % more GMRES iterations in the dynamics and the same
+  // steps: perf/RESULTS.md.
+  if (options.tolerance > 0) return options.tolerance;
+  return std::max(1e-13, options.accuracy / std::sqrt(std::max<double>(1.0, double(particles))));
 }
 
 SolveResult Solver::solve(const DensityField& warm_start) {

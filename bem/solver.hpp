@@ -101,6 +101,10 @@ struct SolverOptions {
   std::shared_ptr<engine::Scheduler> scheduler = nullptr;
 };
 
+/// The GMRES relative residual a solve of `particles` particles runs to: `tolerance`, or
+/// accuracy / sqrt(particles) when it is 0 (docs/bem.md, "Tolerance").
+double gmres_tolerance(const SolverOptions& options, std::size_t particles);
+
 using Vec2 = std::array<double, 2>;
 
 /// Seconds spent in the stages of one solve. The FMM plan is built beside the near

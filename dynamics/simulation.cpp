@@ -125,13 +125,20 @@ struct Simulation::Impl {
   // before it (`earlier`, `c`: bem::Solver::solve); across steps it is not, so that a
   // resumed run, which has only the last solution, starts every solve from what the
   // uninterrupted run did.
+  //
+  // `inner_stage`: one of Bogacki-Shampine's inner stages, solved to
+  // DynamicsOptions::stage_accuracy.
   Evaluation evaluate(const bem::Problem& p, const Evaluation& from, bool accepted_candidate,
-                      const Evaluation* earlier = nullptr, double c = 0) const {
+                      const Evaluation* earlier = nullptr, double c = 0,
+                      bool inner_stage = false) const {
     Evaluation e;
     if (!(min_gap(p) > 0)) return e;
     try {
       bem::SolverOptions o = solver;
       o.cross_checks = accepted_candidate && solver.cross_checks;
+      if (inner_stage && opt.stage_accuracy > solver.accuracy)
+        o.tolerance =
+            bem::gmres_tolerance(solver, p.particles.size()) * opt.stage_accuracy / solver.accuracy;
       if (!accepted_candidate) {
         o.reuse_preconditioner = current.preconditioner;
         o.reuse_fmm = current.fmm_plan;
@@ -236,12 +243,13 @@ struct Simulation::Impl {
 
   Attempt attempt_bogacki_shampine(double h, const std::vector<Vec2>& k1) const {
     // Each stage starts GMRES from the one before it, the nearest configuration solved.
-    const Evaluation s2 = evaluate(moved(problem, h, {{0.5, &k1}}), current, false);
+    const Evaluation s2 =
+        evaluate(moved(problem, h, {{0.5, &k1}}), current, false, nullptr, 0, true);
     if (!s2.ok) return rejected_by(work.rejected_inadmissible, 0.25);
     // Stages at h/2, 3h/4 and h: from (0, h/2) to 3h/4 is c = 1/2, from (h/2, 3h/4) to
     // h is c = 1.
     const bem::Problem y3 = moved(problem, h, {{0.75, &s2.v}});
-    const Evaluation s3 = evaluate(y3, s2, false, &current, 0.5);
+    const Evaluation s3 = evaluate(y3, s2, false, &current, 0.5, true);
     if (!s3.ok) return rejected_by(work.rejected_inadmissible, 0.25);
     Attempt a = end_of_step(moved(problem, h, {{b1, &k1}, {b2, &s2.v}, {b3, &s3.v}}), s3, &s2, 1.0);
     if (a.cause) return a;
@@ -458,6 +466,9 @@ Simulation::Simulation(const bem::Problem& initial, bem::SolverOptions solver,
   if (!(options.dt_max > 0)) throw std::invalid_argument("dynamics dt_max must be positive");
   if (!(options.error_cap >= 1))
     throw std::invalid_argument("dynamics error_cap must be at least 1");
+  if (options.stage_accuracy != 0 &&
+      !(options.stage_accuracy >= solver.accuracy && options.stage_accuracy < 1))
+    throw std::invalid_argument("dynamics stage_accuracy must be 0 or in [solver accuracy, 1)");
   bem::validate(initial);
   if (!solver.scheduler) solver.scheduler = std::make_shared<engine::Scheduler>(solver.threads);
   m.problem = initial;

@@ -53,6 +53,14 @@ struct DynamicsOptions {
   /// zig-zagged from step to step at Bogacki-Shampine's stability limit, and mu_eff lagged
   /// the resolved run's by 14 % of its rise over 0.4 tau (docs/dynamics.md).
   double error_cap = 3;
+  /// The force accuracy asked of Bogacki-Shampine's two inner stages (0: the solver's
+  /// accuracy; otherwise at least it): their GMRES tolerance is the solver's times
+  /// stage_accuracy / accuracy, their nodes and FMM plan stay the step's. An inner
+  /// stage's force error moves the step's end by h b_i times it and its error estimate by
+  /// h e_i times it; the step's end, which the next step starts from and the observables
+  /// read, keeps the full accuracy. Not RKC2's stages: each starts the next, and looser
+  /// ones doubled the late phase's iterations (docs/dynamics.md).
+  double stage_accuracy = 0;
   double dt_max = 1.0;     ///< largest step, tau
   double dt_initial = 0;   ///< first step; 0: from the initial speeds
   double repulsion_A = 1;  ///< SPEC §4.1, force unit mu0 H0^2 R

@@ -131,6 +131,15 @@ dynamics::DynamicsOptions build_dynamics_options(const CaseTable& t, const Scale
   o.error_norm =
       t.text("dynamics.error_norm") == "rms" ? dynamics::ErrorNorm::rms : dynamics::ErrorNorm::max;
   o.error_cap = t.number("dynamics.error_cap");
+  if (t.has("dynamics.stage_accuracy")) {
+    o.stage_accuracy = t.number("dynamics.stage_accuracy");
+    if (o.stage_accuracy < t.number("solver.accuracy")) {
+      std::ostringstream accuracy;
+      accuracy << t.number("solver.accuracy");
+      t.bad("dynamics.stage_accuracy",
+            "expected at least solver.accuracy (" + accuracy.str() + ")");
+    }
+  }
   o.repulsion_A = s.reduced(t, "dynamics.repulsion_A");
   o.repulsion_beta = s.reduced(t, "dynamics.repulsion_beta");
   return o;

@@ -171,6 +171,13 @@ const KeySpec kSchema[] = {
                 "times the tolerance either (1 makes it the max norm); without it a few "
                 "particles in a dense cluster zig-zag at the integrator's stability limit "
                 "(docs/dynamics.md)"},
+    {.path = "dynamics.stage_accuracy",
+     .type = number,
+     .range = Range::open_unit,
+     .meaning = "force accuracy of Bogacki-Shampine's two inner stages, at least "
+                "solver.accuracy: their GMRES tolerance is the solver's times stage_accuracy / "
+                "accuracy, while every step's end keeps solver.accuracy; absent: "
+                "solver.accuracy (docs/dynamics.md)"},
     {.path = "dynamics.integrator",
      .type = string,
      .default_value = R"("adaptive")",

@@ -22,7 +22,7 @@ int main(int argc, char** argv) {
   CLI::App app{"mrfluid dynamics benchmark"};
   int count = 341, threads = 1;
   long max_steps = 1000000;
-  double t_end = 0.5, accuracy = 1e-3, tolerance = 1e-2, error_cap = 3;
+  double t_end = 0.5, accuracy = 1e-3, tolerance = 1e-2, error_cap = 3, stage_accuracy = 0;
   unsigned long seed = 1;
   bool trace = false;
   int cluster_size = 8;
@@ -45,6 +45,8 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"max", "rms"}));
   app.add_option("--error-cap", error_cap,
                  "with --error-norm rms: no particle's error above this times the tolerance");
+  app.add_option("--stage-accuracy", stage_accuracy,
+                 "force accuracy of Bogacki-Shampine's inner stages (0: --accuracy)");
   app.add_option("--seed", seed, "placement seed");
   app.add_flag("--trace", trace, "one line per accepted step on stderr (t, dt, rejected, GMRES)");
   app.add_option(
@@ -106,6 +108,7 @@ int main(int argc, char** argv) {
        .t_end = t_end,
        .tolerance = tolerance,
        .error_cap = error_cap,
+       .stage_accuracy = stage_accuracy,
        .max_steps = max_steps});
   if (!restore_state.empty()) {
     const auto c = mrf::io::read_checkpoint(restore_state);
@@ -211,6 +214,7 @@ int main(int argc, char** argv) {
       {"integrator", integrator},
       {"error_norm", error_norm},
       {"error_cap", error_cap},
+      {"stage_accuracy", stage_accuracy},
       {"cluster_gap", cluster_gap},
       {"resolution", resolution},
       {"cluster_size", cluster_size},

@@ -308,6 +308,56 @@ TEST_CASE("stages move the FMM plan of the step's start: the run of new plans, t
   CHECK(worst < fast.accuracy * travelled);
 }
 
+// The inner stages' force errors move each step's end by h b_i times them, and this
+// lattice's chains amplify what moves them (0.011 R of 2.2 R travelled at 10 times the
+// accuracy): still far less than the step error the tolerance allows, which a tenfold
+// tighter tolerance shows (0.75 R).
+TEST_CASE("inner stages to a looser stage_accuracy: fewer iterations, within the step error") {
+  const bem::Problem p = sheared_lattice();
+  const DynamicsOptions o{.integrator = dynamics::Integrator::bogacki_shampine,
+                          .t_end = 1,
+                          .gap_min = 0.04,
+                          .tolerance = 1e-2};
+  DynamicsOptions loose = o, tight = o;
+  loose.stage_accuracy = 10 * fast.accuracy;
+  tight.tolerance = o.tolerance / 10;
+  Simulation a(p, fast, o), b(p, fast, loose), t(p, fast, tight);
+  a.run();
+  b.run();
+  t.run();
+  CHECK(b.work().gmres_iterations < 0.9 * a.work().gmres_iterations);
+  // The step's start still lends its FMM plan to the looser stages (cut to their order).
+  CHECK(b.work().fmm_plans_moved > 0);
+  double stage_error = 0, step_error = 0, travelled = 0;
+  for (std::size_t k = 0; k < p.particles.size(); ++k) {
+    const auto &pa = a.problem().particles[k], &pb = b.problem().particles[k];
+    const auto& pt = t.problem().particles[k];
+    stage_error = std::max(stage_error, std::hypot(pa.x - pb.x, pa.y - pb.y));
+    step_error = std::max(step_error, std::hypot(pa.x - pt.x, pa.y - pt.y));
+    travelled = std::max(travelled, std::hypot(pa.x - p.particles[k].x, pa.y - p.particles[k].y));
+  }
+  MESSAGE("GMRES iterations ", a.work().gmres_iterations, " -> ", b.work().gmres_iterations, " in ",
+          a.work().solves, " and ", b.work().solves, " solves; positions differ by ", stage_error,
+          " R of ", travelled, " R travelled; from the tighter tolerance's by ", step_error, " R");
+  CHECK(travelled > 0.1);
+  CHECK(stage_error < 0.1 * step_error);
+
+  // RKC2's stages are left alone: the same run, bitwise.
+  DynamicsOptions rkc = o, rkc_loose = loose;
+  rkc.integrator = rkc_loose.integrator = dynamics::Integrator::rkc2;
+  rkc.t_end = rkc_loose.t_end = 0.3;
+  Simulation c(p, fast, rkc), d(p, fast, rkc_loose);
+  c.run();
+  d.run();
+  CHECK(c.work().gmres_iterations == d.work().gmres_iterations);
+  for (std::size_t k = 0; k < p.particles.size(); ++k)
+    CHECK(c.problem().particles[k].x == d.problem().particles[k].x);
+
+  DynamicsOptions tighter = o;
+  tighter.stage_accuracy = 0.5 * fast.accuracy;
+  CHECK_THROWS_AS(Simulation(p, fast, tighter), std::invalid_argument);
+}
+
 // Far apart, two disks along the field are point dipoles (SPEC §3.2: p = 2 pi lambda R^2 H0
 // alone), each in the other's field. Their co-energy (SPEC §3.3) gives each, in reduced
 // units (SPEC §4.2) with R = 1,

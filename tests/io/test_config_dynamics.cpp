@@ -65,6 +65,7 @@ tolerance = 1e-4
 dt_max = 0.5
 integrator = "bogacki-shampine"
 error_norm = "rms"
+stage_accuracy = 1e-2
 repulsion_A = 2.0
 repulsion_beta = 20.0
 [output]
@@ -75,6 +76,7 @@ every = 10)"));
   CHECK(c.dynamics.dt_max == 0.5);
   CHECK(c.dynamics.integrator == mrf::dynamics::Integrator::bogacki_shampine);
   CHECK(c.dynamics.error_norm == mrf::dynamics::ErrorNorm::rms);
+  CHECK(c.dynamics.stage_accuracy == 1e-2);
   CHECK(run_case(with("t_end = 2.0", "t_end = 2.0\nintegrator = \"rkc2\"")).dynamics.integrator ==
         mrf::dynamics::Integrator::rkc2);
   CHECK(c.dynamics.repulsion_A == 2.0);
@@ -96,6 +98,7 @@ TEST_CASE("dynamics config: absent keys take the schema's defaults, which are th
   CHECK(c.dynamics.integrator == d.integrator);
   CHECK(c.dynamics.error_norm == d.error_norm);
   CHECK(c.dynamics.error_cap == d.error_cap);
+  CHECK(c.dynamics.stage_accuracy == d.stage_accuracy);
   CHECK(c.dynamics.repulsion_A == d.repulsion_A);
   CHECK(c.dynamics.repulsion_beta == d.repulsion_beta);
   CHECK(c.dynamics.max_steps == d.max_steps);
@@ -178,6 +181,10 @@ TEST_CASE("dynamics config: values out of range name the key") {
        "dynamics.error_norm = \"l2\": expected one of \"max\", \"rms\""},
       {"t_end = 2.0", "t_end = 2.0\nerror_cap = 0.5",
        "dynamics.error_cap = 0.5: expected a number >= 1"},
+      {"t_end = 2.0", "t_end = 2.0\nstage_accuracy = 1.0",
+       "dynamics.stage_accuracy = 1.0: expected a number in (0, 1)"},
+      {"t_end = 2.0", "t_end = 2.0\nstage_accuracy = 1e-7",
+       "dynamics.stage_accuracy = 1e-07: expected at least solver.accuracy (1e-06)"},
       {"t_end = 2.0", "t_end = 2.0\nreynolds = 7.4",
        "dynamics.reynolds = 7.4: expected a number in (0, 7.4)"},
       {"t_end = 2.0", "t_end = 2.0\nreynolds = 10", "dynamics.reynolds = 10:"},
