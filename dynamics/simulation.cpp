@@ -126,19 +126,18 @@ struct Simulation::Impl {
   // resumed run, which has only the last solution, starts every solve from what the
   // uninterrupted run did.
   //
-  // `inner_stage`: one of Bogacki-Shampine's inner stages, solved to
-  // DynamicsOptions::stage_accuracy.
+  //
+  // `stage_factor` > 1 loosens the GMRES tolerance by that factor (inner_stage_factor).
   Evaluation evaluate(const bem::Problem& p, const Evaluation& from, bool accepted_candidate,
                       const Evaluation* earlier = nullptr, double c = 0,
-                      bool inner_stage = false) const {
+                      double stage_factor = 1) const {
     Evaluation e;
     if (!(min_gap(p) > 0)) return e;
     try {
       bem::SolverOptions o = solver;
       o.cross_checks = accepted_candidate && solver.cross_checks;
-      if (inner_stage && opt.stage_accuracy > solver.accuracy)
-        o.tolerance =
-            bem::gmres_tolerance(solver, p.particles.size()) * opt.stage_accuracy / solver.accuracy;
+      if (stage_factor > 1)
+        o.tolerance = bem::gmres_tolerance(solver, p.particles.size()) * stage_factor;
       if (!accepted_candidate) {
         o.reuse_preconditioner = current.preconditioner;
         o.reuse_fmm = current.fmm_plan;
@@ -241,15 +240,37 @@ struct Simulation::Impl {
     return a;
   }
 
+  // How much looser than the solver's Bogacki-Shampine's inner stages of a step of length
+  // h may be solved (DynamicsOptions::stage_accuracy). A stage's force error moves the
+  // step's end by h b_i and its error estimate by h e_i times it, so a stage needs its
+  // velocities to within about tolerance / h; the solve's error is about accuracy times
+  // the largest raw speed V (the accuracy is relative to the largest force). The factor
+  // is their ratio times stage_margin, between 1 and stage_accuracy / accuracy. V is
+  // mostly the pulls of pressed chains, which the projection removes, so the ratio alone
+  // is pessimistic: in the seed's 30 % case a fixed factor of 10 took a third of the
+  // iterations off the dense phase's steps of 0.006-0.02 tau but made the later steps of
+  // 0.02-0.05 tau fail more often (97 solves for 71); this margin keeps both windows at
+  // or below their solves (perf/RESULTS.md, "The inner stages' accuracy").
+  static constexpr double stage_margin = 10;
+  double inner_stage_factor(double h) const {
+    const double most = opt.stage_accuracy / solver.accuracy;
+    if (!(most > 1)) return 1;
+    double V = 0;
+    for (const auto& v : current.v_raw) V = std::max(V, std::hypot(v[0], v[1]));
+    if (!(V > 0)) return most;
+    return std::clamp(stage_margin * opt.tolerance / (h * solver.accuracy * V), 1.0, most);
+  }
+
   Attempt attempt_bogacki_shampine(double h, const std::vector<Vec2>& k1) const {
+    const double loose = inner_stage_factor(h);
     // Each stage starts GMRES from the one before it, the nearest configuration solved.
     const Evaluation s2 =
-        evaluate(moved(problem, h, {{0.5, &k1}}), current, false, nullptr, 0, true);
+        evaluate(moved(problem, h, {{0.5, &k1}}), current, false, nullptr, 0, loose);
     if (!s2.ok) return rejected_by(work.rejected_inadmissible, 0.25);
     // Stages at h/2, 3h/4 and h: from (0, h/2) to 3h/4 is c = 1/2, from (h/2, 3h/4) to
     // h is c = 1.
     const bem::Problem y3 = moved(problem, h, {{0.75, &s2.v}});
-    const Evaluation s3 = evaluate(y3, s2, false, &current, 0.5, true);
+    const Evaluation s3 = evaluate(y3, s2, false, &current, 0.5, loose);
     if (!s3.ok) return rejected_by(work.rejected_inadmissible, 0.25);
     Attempt a = end_of_step(moved(problem, h, {{b1, &k1}, {b2, &s2.v}, {b3, &s3.v}}), s3, &s2, 1.0);
     if (a.cause) return a;

@@ -53,13 +53,15 @@ struct DynamicsOptions {
   /// zig-zagged from step to step at Bogacki-Shampine's stability limit, and mu_eff lagged
   /// the resolved run's by 14 % of its rise over 0.4 tau (docs/dynamics.md).
   double error_cap = 3;
-  /// The force accuracy asked of Bogacki-Shampine's two inner stages (0: the solver's
-  /// accuracy; otherwise at least it): their GMRES tolerance is the solver's times
-  /// stage_accuracy / accuracy, their nodes and FMM plan stay the step's. An inner
-  /// stage's force error moves the step's end by h b_i times it and its error estimate by
-  /// h e_i times it; the step's end, which the next step starts from and the observables
-  /// read, keeps the full accuracy. Not RKC2's stages: each starts the next, and looser
-  /// ones doubled the late phase's iterations (docs/dynamics.md).
+  /// The loosest force accuracy Bogacki-Shampine's two inner stages may be solved to (0:
+  /// the solver's accuracy; otherwise at least it). An inner stage's force error moves the
+  /// step's end by h b_i times it and its error estimate by h e_i times it, so each step's
+  /// stages take a GMRES tolerance looser than the solver's by the ratio of the velocity
+  /// resolution the step needs (tolerance / h) to the solve's error (accuracy times the
+  /// largest raw speed), times a margin, between 1 and stage_accuracy / accuracy. Nodes and
+  /// FMM plan stay the step's; the step's end, which the next step starts from and the
+  /// observables read, keeps the solver's accuracy. Not RKC2's stages: each starts the
+  /// next, and looser ones doubled a late window's iterations (docs/dynamics.md).
   double stage_accuracy = 0;
   double dt_max = 1.0;     ///< largest step, tau
   double dt_initial = 0;   ///< first step; 0: from the initial speeds

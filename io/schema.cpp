@@ -174,10 +174,11 @@ const KeySpec kSchema[] = {
     {.path = "dynamics.stage_accuracy",
      .type = number,
      .range = Range::open_unit,
-     .meaning = "force accuracy of Bogacki-Shampine's two inner stages, at least "
-                "solver.accuracy: their GMRES tolerance is the solver's times stage_accuracy / "
-                "accuracy, while every step's end keeps solver.accuracy; absent: "
-                "solver.accuracy (docs/dynamics.md)"},
+     .meaning = "the loosest force accuracy Bogacki-Shampine's two inner stages may be solved "
+                "to, at least solver.accuracy: each step's stages loosen their GMRES "
+                "tolerance by what the step length needs, up to stage_accuracy / accuracy, "
+                "while every step's end keeps solver.accuracy; absent: solver.accuracy "
+                "(docs/dynamics.md)"},
     {.path = "dynamics.integrator",
      .type = string,
      .default_value = R"("adaptive")",
