@@ -126,7 +126,6 @@ struct Simulation::Impl {
   // resumed run, which has only the last solution, starts every solve from what the
   // uninterrupted run did.
   //
-  //
   // `stage_factor` > 1 loosens the GMRES tolerance by that factor (inner_stage_factor).
   Evaluation evaluate(const bem::Problem& p, const Evaluation& from, bool accepted_candidate,
                       const Evaluation* earlier = nullptr, double c = 0,
