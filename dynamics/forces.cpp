@@ -82,11 +82,16 @@ double contact_gap(double gap_min, double tolerance) {
   return gap_min + std::max(1e-9, std::min(0.1 * tolerance, 0.1 * gap_min));
 }
 
+double largest_speed(std::span<const Vec2> v) {
+  double vmax = 0;
+  for (const auto& x : v) vmax = std::max(vmax, std::hypot(x[0], x[1]));
+  return vmax;
+}
+
 Contacts find_contacts(const bem::Problem& p, double gap_min, double contact, double h,
                        std::span<const Vec2> v) {
   Contacts c;
-  double vmax = 0;
-  for (const auto& x : v) vmax = std::max(vmax, std::hypot(x[0], x[1]));
+  const double vmax = largest_speed(v);
   auto speed = [&](std::size_t k) { return v.empty() ? 0.0 : std::hypot(v[k][0], v[k][1]); };
   auto allow = [&](double gap) { return gap < contact || h <= 0 ? 0.0 : (gap - gap_min) / h; };
   // Twice the distance the particles' speeds cover in the step, for the stages' changes.

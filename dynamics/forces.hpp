@@ -25,6 +25,9 @@ double add_repulsion(const bem::Problem& p, const Repulsion& rep, std::span<Vec2
 /// The smallest surface gap, particle-particle or particle-wall (infinity if none).
 double min_gap(const bem::Problem& p);
 
+/// The largest |v_k| (0 if there are none).
+double largest_speed(std::span<const Vec2> v);
+
 /// Pairs of particles, and particles and walls (0..3: left, right, bottom, top), in contact.
 /// Each contact may close in at most at its `allow` speed (0: touching).
 struct Contacts {

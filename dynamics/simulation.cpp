@@ -254,8 +254,7 @@ struct Simulation::Impl {
   double inner_stage_factor(double h) const {
     const double most = opt.stage_accuracy / solver.accuracy;
     if (!(most > 1)) return 1;
-    double V = 0;
-    for (const auto& v : current.v_raw) V = std::max(V, std::hypot(v[0], v[1]));
+    const double V = largest_speed(current.v_raw);
     if (!(V > 0)) return most;
     return std::clamp(stage_margin * opt.tolerance / (h * solver.accuracy * V), 1.0, most);
   }
@@ -501,8 +500,7 @@ Simulation::Simulation(const bem::Problem& initial, bem::SolverOptions solver,
   m.contacts = find_contacts(m.problem, options.gap_min, m.contact(), 0, {});
   m.current = m.evaluate(m.problem, {}, true);
   if (!m.current.ok) throw std::invalid_argument("initial configuration is not admissible");
-  double vmax = 0;
-  for (const auto& v : m.current.v) vmax = std::max(vmax, std::hypot(v[0], v[1]));
+  const double vmax = largest_speed(m.current.v);
   m.dt = options.dt_initial > 0
              ? options.dt_initial
              : std::min(options.dt_max, 0.5 * options.tolerance / std::max(vmax, 1e-12));
