@@ -257,8 +257,13 @@ TEST_CASE("dynamics config: particles.count errors") {
       {"positions = [[5.0, 5.0], [8.0, 5.0]]", "count = 2.5", "particles.count = 2.5"},
       {"positions = [[5.0, 5.0], [8.0, 5.0]]", "count = 99999999999",
        "particles.count = 99999999999"},
+      // Beyond any packing of the 20 x 10 R box (Oler's bound: 53), refused before trying;
+      // within it but past what random addition reaches (about 33), refused after trying.
       {"positions = [[5.0, 5.0], [8.0, 5.0]]", "count = 1000",
-       "case.toml:4:9: particles.count = 1000: could not place 1000"},
+       "case.toml:4:9: particles.count = 1000: cannot place 1000 particles with gaps >= 0.04 "
+       "R: no packing holds more than 53 in this box"},
+      {"positions = [[5.0, 5.0], [8.0, 5.0]]", "count = 45",
+       "case.toml:4:9: particles.count = 45: could not place 45 particles with gaps >= 0.04 R"},
       {"positions = [[5.0, 5.0], [8.0, 5.0]]", "count = 3\nseed = -2", "particles.seed = -2"},
   });
   const std::string free = "[domain]\nkind = \"free\"\n[particles]\ncount = 3\n";
