@@ -141,7 +141,7 @@ void correction_weights(const BoundaryMesh& mesh, const Element& e, complex z, i
   for (std::size_t j = 0; j < gp.size(); ++j) grad[j] -= gw[j];
 }
 
-void NearMatrix::apply(std::span<const double> x, std::span<double> y) const {
+void NearMatrix::product(std::span<const double> x, std::span<double> y) const {
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, row.size() - 1, 256), [&](auto r) {
     for (std::size_t t = r.begin(); t != r.end(); ++t) {
       double s = 0;
@@ -150,7 +150,7 @@ void NearMatrix::apply(std::span<const double> x, std::span<double> y) const {
         const double* xs = x.data() + col_begin[k];
         for (std::uint32_t j = 0; j < col_count[k]; ++j) s += v[j] * xs[j];
       }
-      y[t] += s;
+      y[t] = s;
     }
   });
 }

@@ -60,7 +60,8 @@ struct NearMatrix {
   std::vector<std::uint32_t> col_begin, col_count;
   std::vector<std::size_t> value_offset;
   std::vector<double, detail::uninitialised_allocator<double>> values;
-  void apply(std::span<const double> x, std::span<double> y) const;
+  /// y = A x, on every row.
+  void product(std::span<const double> x, std::span<double> y) const;
 };
 
 /// The corrections to the quantity each row of the integral equations needs (SPEC

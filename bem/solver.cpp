@@ -74,6 +74,7 @@ struct Solver::Impl {
   bool moved_fmm = false, kept_lists = false;
   NearLists near;
   NearMatrix near_matrix;
+  std::vector<double> near_part;  // near_matrix times the matvec's input
   std::shared_ptr<const ClusterPreconditioner> preconditioner;
   double eps_fmm = 1e-8, eps_near = 1e-10, tolerance = 1e-7;
   std::vector<double> density;
@@ -118,14 +119,21 @@ struct Solver::Impl {
   // The integral operators of SPEC §2.2.
   void matvec(std::span<const double> u, std::span<double> out, double slack = 1) {
     const auto t0 = clock::now();
-    far_field(u, true, true, slack);
+    // The near corrections read only u, so they run beside the FMM's passes instead of
+    // after them, and fill the cores those leave idle: 2-4 % off the products on 2
+    // threads (perf/RESULTS.md, "The near corrections beside the FMM").
+    near_part.resize(mesh.size());
+    scheduler->execute([&] {
+      tbb::parallel_invoke([&] { far_field(u, true, true, slack); },
+                           [&] { near_matrix.product(u, near_part); });
+    });
     matvec_terms += fmm->last_order();
     ++matvecs;
     field_of_density = u.data() == density.data() && slack == 1 ? density.data() : nullptr;
     const std::size_t np = mesh.particle_nodes, n = mesh.size();
-    for (std::size_t t = 0; t < np; ++t) out[t] = (std::conj(mesh.nu[t]) * grad[t]).real();
-    for (std::size_t t = np; t < n; ++t) out[t] = pot[t];
-    near_matrix.apply(u, out);
+    for (std::size_t t = 0; t < np; ++t)
+      out[t] = (std::conj(mesh.nu[t]) * grad[t]).real() + near_part[t];
+    for (std::size_t t = np; t < n; ++t) out[t] = pot[t] + near_part[t];
     for (std::size_t t = 0; t < np; ++t) out[t] = u[t] - 2 * mesh.contrast[t] * out[t];
     if (options.mean_completion) add_mean_completion(u, out);
     for (std::size_t t = np; t < n; ++t) out[t] = u[t] + 2 * out[t];
