@@ -105,25 +105,35 @@ std::vector<double> surface_gaps(const Problem& problem) {
   const std::size_t n = problem.particles.size();
   std::vector<double> gap(n);
   for (std::size_t k = 0; k < n; ++k) gap[k] = wall_gap(problem, problem.particles[k]);
-  // Search radius: grown until every particle has found a neighbour or a wall closer
-  // than it (or the search has covered everything).
-  double reach = 2 * max_radius(problem);
-  for (int round = 0; round < 64; ++round) {
-    std::vector<double> pp(n, std::numeric_limits<double>::infinity());
-    for_each_close_pair(problem, reach, [&](std::size_t k, std::size_t l, double g) {
-      pp[k] = std::min(pp[k], g);
-      pp[l] = std::min(pp[l], g);
-    });
-    bool done = true;
-    for (std::size_t k = 0; k < n; ++k) {
-      const double best = std::min(gap[k], pp[k]);
-      if (!(best < reach) && n > 1) done = false;
+  if (n < 2) return gap;
+  const auto c = centres(problem);
+  const double rmax = max_radius(problem);
+  // Each particle's neighbours within `reach`; those that found nothing nearer than it
+  // (isolated ones, in a dilute box) search again four times as far, alone: every
+  // particle searching again for a few was most of the cost (1.5 ms for 1024 particles,
+  // on the time stepper's serial path several times a solve).
+  std::vector<std::size_t> open(n);
+  for (std::size_t k = 0; k < n; ++k) open[k] = k;
+  double reach = 0.5 * rmax;
+  for (int round = 0; !open.empty(); ++round, reach *= 4) {
+    const CellGrid grid(c, 2 * rmax + reach);
+    std::vector<std::size_t> still;
+    for (const std::size_t k : open) {
+      double best = gap[k];
+      grid.for_each_within(c[k], problem.particles[k].radius + rmax + reach, [&](std::uint32_t l) {
+        if (l == k) return;
+        // The pair's gap as every other search computes it, the lower index first.
+        const std::size_t lo = std::min<std::size_t>(k, l), hi = std::max<std::size_t>(k, l);
+        const double g =
+            std::abs(c[hi] - c[lo]) - problem.particles[lo].radius - problem.particles[hi].radius;
+        if (g < reach) best = std::min(best, g);
+      });
+      if (best < reach || round == 63)
+        gap[k] = best;
+      else
+        still.push_back(k);
     }
-    if (done || round == 63) {
-      for (std::size_t k = 0; k < n; ++k) gap[k] = std::min(gap[k], pp[k]);
-      break;
-    }
-    reach *= 4;
+    open.swap(still);
   }
   return gap;
 }

@@ -42,6 +42,7 @@ mrfluid_test(test_bem_two_disks bem/test_two_disks.cpp)
 mrfluid_test(test_bem_box bem/test_box.cpp)
 mrfluid_test(test_bem_density_field bem/test_density_field.cpp)
 mrfluid_test(test_bem_disjoint_sets bem/test_disjoint_sets.cpp)
+mrfluid_test(test_bem_surface_gaps bem/test_surface_gaps.cpp)
 # The slow cases of test_dynamics as tests of their own, so that ctest -j runs them
 # side by side.
 mrfluid_test_executable(test_dynamics dynamics/test_dynamics.cpp)
