@@ -1,3 +1,6 @@
+#include <oneapi/tbb/blocked_range.h>
+#include <oneapi/tbb/parallel_for.h>
+
 #include <algorithm>
 #include <cmath>
 #include <mrfluid/bem/density_field.hpp>
@@ -65,21 +68,25 @@ std::vector<double> resample(const DensityField& field, const BoundaryMesh& mesh
     throw std::invalid_argument("resample: a field of " + std::to_string(field.particles.size()) +
                                 " particles for " + std::to_string(M));
   std::vector<double> u(mesh.size(), 0.0);
-  std::vector<double> angles;
-  for (std::size_t k = 0; k < M; ++k) {
-    const std::size_t b = mesh.particle_begin[k], e = mesh.particle_begin[k + 1];
-    const DensityField::Circle& from = field.particles[k];
-    const complex c(problem.particles[k].x, problem.particles[k].y);
-    const double theta0 = e > b ? std::arg(mesh.z[b] - c) : 0.0;
-    if (from.values.size() == e - b && theta0 == from.theta0) {
-      std::copy(from.values.begin(), from.values.end(), u.begin() + b);
-      continue;
+  // Particle by particle in parallel: a circle whose node count changed costs O(n^2),
+  // and this ran on the time stepper's serial path twice a stage.
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, M, 16), [&](const auto& r) {
+    std::vector<double> angles;
+    for (std::size_t k = r.begin(); k < r.end(); ++k) {
+      const std::size_t b = mesh.particle_begin[k], e = mesh.particle_begin[k + 1];
+      const DensityField::Circle& from = field.particles[k];
+      const complex c(problem.particles[k].x, problem.particles[k].y);
+      const double theta0 = e > b ? std::arg(mesh.z[b] - c) : 0.0;
+      if (from.values.size() == e - b && theta0 == from.theta0) {
+        std::copy(from.values.begin(), from.values.end(), u.begin() + b);
+        continue;
+      }
+      if (from.values.empty()) continue;
+      angles.resize(e - b);
+      for (std::size_t t = b; t < e; ++t) angles[t - b] = std::arg(mesh.z[t] - c);
+      trigonometric_resample(from, angles, {u.data() + b, e - b});
     }
-    if (from.values.empty()) continue;
-    angles.resize(e - b);
-    for (std::size_t t = b; t < e; ++t) angles[t - b] = std::arg(mesh.z[t] - c);
-    trigonometric_resample(from, angles, {u.data() + b, e - b});
-  }
+  });
   const std::size_t nw = field.wall_s.size();
   if (nw == 0) return u;
   const double perimeter = 2 * (problem.Lx + problem.Ly);

@@ -213,26 +213,31 @@ BoundaryMesh discretize(const Problem& problem, const SolverOptions& options) {
     const double min_len = panel ? h_panel : 0;
     // A particle at surface distance d allows panels of at least kappa d, and no panel
     // is longer than max_len: only the particles within max_len / kappa of a side can
-    // split its panels (O(M) per side instead of O(M) per candidate panel).
-    std::vector<const Particle*> near_side;
-    auto allowed = [&](complex a, complex b) {
-      double best = std::numeric_limits<double>::infinity();
-      for (const Particle* p : near_side) {
-        const double d = std::max(segment_distance(a, b, {p->x, p->y}) - p->radius, 0.0);
-        best = std::min(best, kappa * std::sqrt(2 * d * p->radius + d * d));
-      }
-      return std::max(best, min_len);
-    };
-    for (const auto& s : sides) {
-      near_side.clear();
+    // split its panels (O(M) per side instead of O(M) per candidate panel). The four
+    // sides are refined side by side (serial, this was 1 % of a late-phase window of the
+    // 30 % case on 2 threads), their panels then added in order.
+    std::vector<std::pair<double, double>> pieces[4];
+    tbb::parallel_for(0, 4, [&](int side) {
+      const Side& s = sides[side];
+      std::vector<const Particle*> near_side;
       const complex along = (s.p1 - s.p0) / std::abs(s.p1 - s.p0);
       for (const auto& p : problem.particles) {
         const double to_line = std::abs(((complex(p.x, p.y) - s.p0) * std::conj(along)).imag());
         if (kappa * (to_line - p.radius) < max_len) near_side.push_back(&p);
       }
-      std::vector<std::pair<double, double>> pieces;
-      refine_side(s, max_len, corner_len, allowed, pieces);
-      for (auto [t0, t1] : pieces)
+      auto allowed = [&](complex a, complex b) {
+        double best = std::numeric_limits<double>::infinity();
+        for (const Particle* p : near_side) {
+          const double d = std::max(segment_distance(a, b, {p->x, p->y}) - p->radius, 0.0);
+          best = std::min(best, kappa * std::sqrt(2 * d * p->radius + d * d));
+        }
+        return std::max(best, min_len);
+      };
+      refine_side(s, max_len, corner_len, allowed, pieces[side]);
+    });
+    for (int side = 0; side < 4; ++side) {
+      const Side& s = sides[side];
+      for (auto [t0, t1] : pieces[side])
         add_segment(mesh, s.p0 + t0 * (s.p1 - s.p0), s.p0 + t1 * (s.p1 - s.p0), q, Layer::dipole,
                     -1, 0.0);
     }

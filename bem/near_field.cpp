@@ -6,6 +6,7 @@
 #include <mrfluid/bem/cell_grid.hpp>
 #include <mrfluid/bem/near_field.hpp>
 #include <numbers>
+#include <optional>
 
 namespace mrf::bem {
 namespace {
@@ -63,12 +64,20 @@ std::span<const complex> node_span(const std::vector<complex>& v, const Element&
 
 }  // namespace
 
-NearLists find_near(const BoundaryMesh& mesh, std::span<const complex> targets, double eps,
-                    bool targets_are_nodes) {
-  const std::size_t ne = mesh.elements.size(), nt = targets.size();
+double near_cell(const BoundaryMesh& mesh, double eps) {
   double cell = 0;
   for (const auto& e : mesh.elements) cell = std::max(cell, std::min(zone(e, eps).reach, 2.0));
-  const CellGrid grid(targets, cell > 0 ? cell : 1.0);
+  return cell > 0 ? cell : 1.0;
+}
+
+NearLists find_near(const BoundaryMesh& mesh, std::span<const complex> targets, double eps,
+                    bool targets_are_nodes, const CellGrid* given) {
+  const std::size_t ne = mesh.elements.size(), nt = targets.size();
+  // Each element's hits are ordered by element in the lists below, whatever order the
+  // grid finds them in, so any grid over the targets gives the same lists.
+  std::optional<CellGrid> built;
+  if (!given) built.emplace(targets, near_cell(mesh, eps));
+  const CellGrid& grid = given ? *given : *built;
   std::vector<std::vector<std::uint32_t>> hits(ne);
   tbb::parallel_for(std::size_t{0}, ne, [&](std::size_t i) {
     const Element& e = mesh.elements[i];

@@ -5,6 +5,7 @@
 // sparse matrix that every GMRES matvec adds to the FMM result.
 #include <cstdint>
 #include <memory>
+#include <mrfluid/bem/cell_grid.hpp>
 #include <mrfluid/bem/discretization.hpp>
 #include <span>
 #include <utility>
@@ -25,8 +26,13 @@ struct NearLists {
 /// and lists its own element, except that wall nodes leave out the wall (double-layer)
 /// segments on their own line: there the potential, all that the integral equations and
 /// the flux read of a wall element at a wall node, is exactly zero.
+/// `grid`, if given, is a CellGrid over `targets` (any cell size: the lists are the same)
+/// searched instead of one built for the call, so that searches at two accuracies over
+/// the same nodes build one grid.
 NearLists find_near(const BoundaryMesh& mesh, std::span<const complex> targets, double eps,
-                    bool targets_are_nodes);
+                    bool targets_are_nodes, const CellGrid* grid = nullptr);
+/// The cell side find_near's own grid would have at accuracy `eps`.
+double near_cell(const BoundaryMesh& mesh, double eps);
 
 /// Weights (per node of element e) of "exact integral - FMM point sum" at z; `on_node` is
 /// the index within e of a target that is one of e's nodes, or -1.

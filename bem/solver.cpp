@@ -1,3 +1,4 @@
+#include <oneapi/tbb/blocked_range.h>
 #include <oneapi/tbb/parallel_for.h>
 #include <oneapi/tbb/parallel_invoke.h>
 
@@ -10,6 +11,7 @@
 #include <mrfluid/bem/solver.hpp>
 #include <mrfluid/engine/fmm_evaluator.hpp>
 #include <numbers>
+#include <optional>
 #include <stdexcept>
 
 namespace mrf::bem {
@@ -72,6 +74,7 @@ struct Solver::Impl {
   std::vector<Vec2> nodes, normals;  // the same, for the public accessors
   std::shared_ptr<FmmEvaluator> fmm;
   bool moved_fmm = false, kept_lists = false;
+  std::optional<CellGrid> node_grid;  // over mesh.z, for both near searches
   NearLists near;
   NearMatrix near_matrix;
   std::vector<double> near_part;  // near_matrix times the matvec's input
@@ -202,11 +205,13 @@ Solver::Solver(const Problem& problem, SolverOptions options) : impl_(std::make_
     m.mesh = discretize(problem, options);
     const std::size_t n = m.mesh.size();
     m.x.resize(n), m.y.resize(n), m.nodes.resize(n), m.normals.resize(n);
-    for (std::size_t i = 0; i < n; ++i) {
-      m.x[i] = m.mesh.z[i].real(), m.y[i] = m.mesh.z[i].imag();
-      m.nodes[i] = {m.x[i], m.y[i]};
-      m.normals[i] = {m.mesh.nu[i].real(), m.mesh.nu[i].imag()};
-    }
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 4096), [&](const auto& r) {
+      for (std::size_t i = r.begin(); i < r.end(); ++i) {
+        m.x[i] = m.mesh.z[i].real(), m.y[i] = m.mesh.z[i].imag();
+        m.nodes[i] = {m.x[i], m.y[i]};
+        m.normals[i] = {m.mesh.nu[i].real(), m.mesh.nu[i].imag()};
+      }
+    });
     m.charge.assign(n, 0.0), m.pot.assign(n, 0.0);
     m.dipole.assign(n, 0.0), m.grad.assign(n, 0.0);
     m.setup.discretize = seconds_since(t0);
@@ -231,7 +236,8 @@ Solver::Solver(const Problem& problem, SolverOptions options) : impl_(std::make_
         },
         [&] {
           auto t1 = clock::now();
-          m.near = find_near(m.mesh, m.mesh.z, m.eps_near, true);
+          m.node_grid.emplace(m.mesh.z, near_cell(m.mesh, m.eps_near));
+          m.near = find_near(m.mesh, m.mesh.z, m.eps_near, true, &*m.node_grid);
           near_search = seconds_since(t1);
           t1 = clock::now();
           m.near_matrix = assemble_near_matrix(m.mesh, m.near);
@@ -326,14 +332,19 @@ double gmres_tolerance(const SolverOptions& options, std::size_t particles) {
 SolveResult Solver::solve(const DensityField& warm_start) {
   if (warm_start.empty()) return solve();
   const auto& m = *impl_;
-  return solve(resample(warm_start, m.mesh, m.problem));
+  std::vector<double> guess;
+  m.scheduler->execute([&] { guess = resample(warm_start, m.mesh, m.problem); });
+  return solve(guess);
 }
 
 SolveResult Solver::solve(const DensityField& warm_start, const DensityField& earlier, double c) {
   if (earlier.empty() || c == 0) return solve(warm_start);
   const auto& m = *impl_;
-  std::vector<double> guess = resample(warm_start, m.mesh, m.problem);
-  const std::vector<double> before = resample(earlier, m.mesh, m.problem);
+  std::vector<double> guess, before;
+  m.scheduler->execute([&] {
+    tbb::parallel_invoke([&] { guess = resample(warm_start, m.mesh, m.problem); },
+                         [&] { before = resample(earlier, m.mesh, m.problem); });
+  });
   for (std::size_t i = 0; i < guess.size(); ++i) guess[i] += c * (guess[i] - before[i]);
   return solve(guess);
 }
@@ -368,7 +379,7 @@ void Solver::Impl::observables(SolveResult& r) {
   // matvec's own zone moved the forces by 1-2 % of the accuracy (1024 chained particles
   // at 1e-3, 1024 random at 1e-4); eps_near^1.5 by 1e-5 of it against the eps_near^2 used
   // before, for fewer near pairs to correct (perf/RESULTS.md).
-  const NearLists near_obs = find_near(mesh, mesh.z, std::pow(eps_near, 1.5), true);
+  const NearLists near_obs = find_near(mesh, mesh.z, std::pow(eps_near, 1.5), true, &*node_grid);
   // "Exact minus point sum" of element el at node t, applied to the densities (another
   // particle's circle seen from outside in closed form: correction_weights).
   auto correction = [&](const Element& el, std::size_t t, double* p, complex& g,
