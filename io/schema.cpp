@@ -83,7 +83,9 @@ const KeySpec kSchema[] = {
      .range = Range::non_negative,
      .meaning = "number of particles placed uniformly at random in the box (random sequential "
                 "addition, gaps >= dynamics.gap_min to each other and to the walls, from "
-                "particles.seed); box only",
+                "particles.seed); box only. Random addition jams near 55 % of the densest "
+                "packing: a count beyond any packing of the box (Oler's bound) is refused at "
+                "once, one it cannot reach after 2000 tries a particle with how many it placed",
      .required = Required::either,
      .excludes = kNotCount},
     {.path = "particles.seed",
