@@ -361,18 +361,22 @@ void Solver::Impl::observables(SolveResult& r) {
   // GMRES ends on the residual of the final densities, so the workspace normally holds
   // their field already.
   if (field_of_density != density.data()) far_field(density);
-  std::vector<double> pot_full(pot);
-  std::vector<complex> grad_full(grad);
   const bool flux = options.cross_checks && has_walls();
   // The particles' single layers alone, for the flux; the double layer's potential is the
-  // difference.
+  // difference. The whole field is kept apart only then (a copy of 2 MB in the 30 % case,
+  // on the serial path of every solve, when it was made always).
+  std::vector<double> pot_whole;
+  std::vector<complex> grad_whole;
   if (flux && np) {
+    pot_whole = pot, grad_whole = grad;
     fmm_outputs(true);
     far_field(density, true, false);
     fmm_outputs(false);
   }
-  const std::vector<double>& pot_S = has_walls() && np ? pot : pot_full;
-  const std::vector<complex>& grad_S = has_walls() && np ? grad : grad_full;
+  const std::vector<double>& pot_full = flux && np ? pot_whole : pot;
+  const std::vector<complex>& grad_full = flux && np ? grad_whole : grad;
+  const std::vector<double>& pot_S = pot;
+  const std::vector<complex>& grad_S = grad;
 
   // Gradients lose a digit or two more than potentials to the point rule near an
   // element: the observables get a wider near zone than the matvec, eps_near^1.5. The
@@ -471,8 +475,7 @@ void Solver::Impl::observables(SolveResult& r) {
 
   r.forces.assign(M, {0, 0}), r.dipoles.assign(M, {0, 0});
   if (options.cross_checks) r.forces_stress.assign(M, {0, 0});
-  double my_sum = 0;
-  for (std::size_t k = 0; k < M; ++k) {
+  tbb::parallel_for(std::size_t{0}, M, [&](std::size_t k) {
     const complex X(problem.particles[k].x, problem.particles[k].y);
     complex F = 0, Fs = 0, m = 0;
     for (std::size_t t = mesh.particle_begin[k]; t < mesh.particle_begin[k + 1]; ++t) {
@@ -486,8 +489,9 @@ void Solver::Impl::observables(SolveResult& r) {
     r.forces[k] = {F.real(), F.imag()};
     if (options.cross_checks) r.forces_stress[k] = {Fs.real(), Fs.imag()};
     r.dipoles[k] = {m.real(), m.imag()};
-    my_sum += m.imag();
-  }
+  });
+  double my_sum = 0;  // in particle order, whatever the threads
+  for (std::size_t k = 0; k < M; ++k) my_sum += r.dipoles[k][1];
   if (problem.domain == Domain::box) {
     const double scale = 1 / (problem.H0 * problem.area());
     r.mu_eff = 1 - my_sum * scale;  // SPEC §3.2, the dipole identity
