@@ -373,10 +373,9 @@ void Solver::Impl::observables(SolveResult& r) {
     far_field(density, true, false);
     fmm_outputs(false);
   }
+  // pot and grad now hold the single layers' field where the flux is wanted.
   const std::vector<double>& pot_full = flux && np ? pot_whole : pot;
   const std::vector<complex>& grad_full = flux && np ? grad_whole : grad;
-  const std::vector<double>& pot_S = pot;
-  const std::vector<complex>& grad_S = grad;
 
   // Gradients lose a digit or two more than potentials to the point rule near an
   // element: the observables get a wider near zone than the matvec, eps_near^1.5. The
@@ -457,8 +456,8 @@ void Solver::Impl::observables(SolveResult& r) {
   std::vector<double> wall_flux(flux ? n : 0, 0.0);
   if (flux)
     tbb::parallel_for(np, n, [&](std::size_t t) {
-      complex gS = np ? grad_S[t] : complex(0, 0), unused = 0;
-      double KD = pot_full[t] - (np ? pot_S[t] : 0.0);
+      complex gS = np ? grad[t] : complex(0, 0), unused = 0;
+      double KD = pot_full[t] - (np ? pot[t] : 0.0);
       std::vector<double> pw(16);
       std::vector<complex> gw(16);
       for (auto ei : near_obs.of(t)) {
