@@ -17,11 +17,10 @@
 #include <mrfluid/bem/solver.hpp>
 #include <mrfluid/dynamics/forces.hpp>
 #include <mrfluid/engine/memory.hpp>
-#include <mrfluid/io/checkpoint.hpp>
-#include <mrfluid/io/config.hpp>
-#include <mrfluid/io/positions_file.hpp>
 #include <nlohmann/json.hpp>
 #include <random>
+
+#include "probe_state.hpp"
 
 namespace {
 
@@ -70,26 +69,11 @@ int main(int argc, char** argv) {
                  "project on the contacts of a step this long (tau), speculative ones included");
   CLI11_PARSE(app, argc, argv);
 
-  // A checkpoint carries its run's case: the box, the particles' radius and permeability,
-  // gap_min, the tolerance and the repulsion come from there (reduced units). A positions
-  // file is taken in the seed's box at mu_r 2000 and the options above.
-  mrf::bem::Problem p{.domain = mrf::bem::Domain::box, .Lx = 158, .Ly = 66.67, .H0 = 1};
-  mrf::dynamics::Repulsion rep{};
-  mrf::io::Checkpoint saved;
-  if (!checkpoint.empty()) {
-    saved = mrf::io::read_checkpoint(checkpoint);
-    const auto c = mrf::io::parse_case(saved.config, checkpoint, {}, mrf::io::Purpose::run);
-    p = c.problem;
-    gap_min = c.dynamics.gap_min, tolerance = c.dynamics.tolerance;
-    rep = {c.dynamics.repulsion_A, c.dynamics.repulsion_beta};
-    if (p.particles.size() != saved.positions.size())
-      throw std::invalid_argument("the checkpoint's case places another number of particles");
-    for (std::size_t k = 0; k < p.particles.size(); ++k)
-      p.particles[k].x = saved.positions[k][0], p.particles[k].y = saved.positions[k][1];
-  } else {
-    for (const auto& c : mrf::io::read_positions(positions))
-      p.particles.push_back({.x = c[0], .y = c[1], .radius = 1, .mu_r = 2000});
-  }
+  const auto state = mrf::perf::read_probe_state(checkpoint, positions, gap_min, tolerance);
+  mrf::bem::Problem p = state.problem;
+  gap_min = state.gap_min, tolerance = state.tolerance;
+  const mrf::dynamics::Repulsion rep = state.repulsion;
+  const mrf::io::Checkpoint& saved = state.checkpoint;
   const std::size_t M = p.particles.size();
   const auto t_start = std::chrono::steady_clock::now();
 

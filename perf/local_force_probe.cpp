@@ -18,10 +18,9 @@
 #include <mrfluid/bem/solver.hpp>
 #include <mrfluid/dynamics/forces.hpp>
 #include <mrfluid/engine/memory.hpp>
-#include <mrfluid/io/checkpoint.hpp>
-#include <mrfluid/io/config.hpp>
-#include <mrfluid/io/positions_file.hpp>
 #include <numeric>
+
+#include "probe_state.hpp"
 
 namespace {
 
@@ -59,22 +58,10 @@ int main(int argc, char** argv) {
                "the local problems in the box, with its walls (instead of free space)");
   CLI11_PARSE(app, argc, argv);
 
-  // A checkpoint carries its case; a positions file takes the seed's box and defaults.
-  mrf::bem::Problem p{.domain = mrf::bem::Domain::box, .Lx = 158, .Ly = 200.0 / 3, .H0 = 1};
-  double gap_min = 0.04, tolerance = 0.003;
-  mrf::dynamics::Repulsion rep{};
-  if (!checkpoint.empty()) {
-    const auto saved = mrf::io::read_checkpoint(checkpoint);
-    const auto c = mrf::io::parse_case(saved.config, checkpoint, {}, mrf::io::Purpose::run);
-    p = c.problem;
-    gap_min = c.dynamics.gap_min, tolerance = c.dynamics.tolerance;
-    rep = {c.dynamics.repulsion_A, c.dynamics.repulsion_beta};
-    for (std::size_t k = 0; k < p.particles.size(); ++k)
-      p.particles[k].x = saved.positions[k][0], p.particles[k].y = saved.positions[k][1];
-  } else {
-    for (const auto& c : mrf::io::read_positions(positions))
-      p.particles.push_back({.x = c[0], .y = c[1], .radius = 1, .mu_r = 2000});
-  }
+  const auto state = mrf::perf::read_probe_state(checkpoint, positions, 0.04, 0.003);
+  mrf::bem::Problem p = state.problem;
+  const double gap_min = state.gap_min, tolerance = state.tolerance;
+  const mrf::dynamics::Repulsion rep = state.repulsion;
   if (free_space) p.domain = mrf::bem::Domain::free_space;
   const std::size_t M = p.particles.size();
 
