@@ -239,6 +239,8 @@ json study_results(const json& analysis, const std::vector<StudyGroup>& groups, 
     const json& first = *runs.front();
     json c = {
         {"name", g.name},
+        {"case", g.case_name.empty() ? g.name : g.case_name},
+        {"variant", g.variant.empty() ? json(nullptr) : json(g.variant)},
         {"runs", g.runs},
         {"particles", first["particles"]},
         {"area_fraction", first["area_fraction"]},
@@ -251,12 +253,48 @@ json study_results(const json& analysis, const std::vector<StudyGroup>& groups, 
     c["mu_eff_final"] = spread(final_mu, "1");
     cases.push_back(std::move(c));
   }
-  json laws;
-  for (const char* o : kObservables) laws[o] = power_law(cases, o, time_unit);
+  auto laws_of = [&](const json& some) {
+    json laws;
+    for (const char* o : kObservables) laws[o] = power_law(some, o, time_unit);
+    return laws;
+  };
   json results = about;
   results["time_unit"] = time_unit;
   results["cases"] = cases;
-  results["power_law"] = laws;
+  const json& vary = about.contains("vary") ? about["vary"] : json(nullptr);
+  if (vary.is_null()) {
+    results["power_law"] = laws_of(cases);
+  } else {
+    // Across area fractions at each value of the varied key; and per case, mu_eff at the
+    // end against the values (issue 6's "against gap_min").
+    json by_value = json::array(), against = json::array();
+    for (const json& value : vary["values"]) {
+      json some = json::array();
+      for (const json& c : cases)
+        if (c["variant"] == value) some.push_back(c);
+      if (some.empty()) continue;  // every run of this value held back (--only)
+      json laws = laws_of(some);
+      laws["value"] = value;
+      by_value.push_back(std::move(laws));
+    }
+    for (const json& c : cases) {
+      auto row = std::find_if(against.begin(), against.end(),
+                              [&](const json& r) { return r["case"] == c["case"]; });
+      if (row == against.end()) {
+        against.push_back({{"case", c["case"]},
+                           {"area_fraction", c["area_fraction"]},
+                           {"mu_eff_final", json::object()}});
+        row = against.end() - 1;
+      }
+      (*row)["mu_eff_final"][c["variant"].get<std::string>()] = c["mu_eff_final"];
+    }
+    results["power_law"] = by_value.empty() ? laws_of(json::array()) : by_value.front();
+    results["power_law_by_value"] = by_value;
+    results["mu_eff_against"] = {{"key", vary["key"]},
+                                 {"values", vary["values"]},
+                                 {"tags", vary["tags"]},
+                                 {"cases", against}};
+  }
   results["runs"] = analysis["runs"];
   results["power_law_of_runs"] = analysis["power_law"];
   return results;
@@ -315,38 +353,69 @@ std::string study_markdown(const json& r) {
      << "| t1 from | A (" << t << ") | n | C (" << t
      << ") | cases | weighted | seed A (s) | seed n | seed C (s) |\n"
      << "|---|---|---|---|---|---|---|---|---|\n";
-  for (const auto& [label, key] : {std::pair{"μ_eff", "mu_eff"}, {"E", "kinetic_energy"}}) {
-    const json& law = r["power_law"][key];
-    const json& seed = law["seed"];
-    md << "| " << label << " | ";
-    if (law.contains("error"))
-      md << "no fit: " << law["error"].get<std::string>() << " | | | " << law["cases"].size()
-         << " | ";
-    else
-      md << value_pm(law["A"]) << " | " << value_pm(law["n"]) << " | " << value_pm(law["C"])
-         << " | " << law["points"].get<long>() << " | "
-         << (law["weighted"].get<bool>() ? "yes" : "no");
-    md << " | " << format(seed["A"]) << " | " << format(seed["n"]) << " | " << format(seed["C"])
-       << " |\n";
-  }
+  // One row per observable, and per value of the varied key where the study varies one.
+  std::vector<std::pair<std::string, const json*>> laws;
+  if (r.contains("power_law_by_value"))
+    for (const json& l : r["power_law_by_value"])
+      laws.emplace_back(
+          " (" + r["vary"]["key"].get<std::string>() + " = " + l["value"].get<std::string>() + ")",
+          &l);
+  else
+    laws.emplace_back("", &r["power_law"]);
+  for (const auto& [at, all] : laws)
+    for (const auto& [label, key] : {std::pair{"μ_eff", "mu_eff"}, {"E", "kinetic_energy"}}) {
+      const json& law = (*all)[key];
+      const json& seed = law["seed"];
+      md << "| " << label << at << " | ";
+      if (law.contains("error"))
+        md << "no fit: " << law["error"].get<std::string>() << " | | | " << law["cases"].size()
+           << " | ";
+      else
+        md << value_pm(law["A"]) << " | " << value_pm(law["n"]) << " | " << value_pm(law["C"])
+           << " | " << law["points"].get<long>() << " | "
+           << (law["weighted"].get<bool>() ? "yes" : "no");
+      md << " | " << format(seed["A"]) << " | " << format(seed["n"]) << " | " << format(seed["C"])
+         << " |\n";
+    }
   md << "\n## t1 = A φ^(−n) without the offset: a line in log–log\n\n"
      << "With C free, n and C trade off over a few fractions; the line's slope is the steadier "
         "measure. The seed's line is fitted here to its five t1 of μ_eff (SPEC §6).\n\n"
      << "| t1 from | A (" << t << ") | n | cases | weighted | seed A (s) | seed n |\n"
      << "|---|---|---|---|---|---|---|\n";
-  for (const auto& [label, key] : {std::pair{"μ_eff", "mu_eff"}, {"E", "kinetic_energy"}}) {
-    const json& line = r["power_law"][key]["without_offset"];
-    md << "| " << label << " | ";
-    if (line.contains("error"))
-      md << "no fit: " << line["error"].get<std::string>() << " | | | ";
-    else
-      md << value_pm(line["A"]) << " | " << value_pm(line["n"]) << " | "
-         << line["points"].get<long>() << " | " << (line["weighted"].get<bool>() ? "yes" : "no");
-    if (line.contains("seed"))
-      md << " | " << format(line["seed"]["A"]) << " | " << format(line["seed"]["n"]) << " ± "
-         << format(line["seed"]["n_std_error"]) << " |\n";
-    else
-      md << " | – | – |\n";
+  for (const auto& [at, all] : laws)
+    for (const auto& [label, key] : {std::pair{"μ_eff", "mu_eff"}, {"E", "kinetic_energy"}}) {
+      const json& line = (*all)[key]["without_offset"];
+      md << "| " << label << at << " | ";
+      if (line.contains("error"))
+        md << "no fit: " << line["error"].get<std::string>() << " | | | ";
+      else
+        md << value_pm(line["A"]) << " | " << value_pm(line["n"]) << " | "
+           << line["points"].get<long>() << " | " << (line["weighted"].get<bool>() ? "yes" : "no");
+      if (line.contains("seed"))
+        md << " | " << format(line["seed"]["A"]) << " | " << format(line["seed"]["n"]) << " ± "
+           << format(line["seed"]["n_std_error"]) << " |\n";
+      else
+        md << " | – | – |\n";
+    }
+  if (r.contains("mu_eff_against")) {
+    const json& a = r["mu_eff_against"];
+    md << "\n## μ_eff at t_end against " << a["key"].get<std::string>() << "\n\n| case | φ |";
+    for (std::size_t k = 0; k < a["values"].size(); ++k)
+      md << " " << a["tags"][k].get<std::string>() << " (" << a["values"][k].get<std::string>()
+         << ") |";
+    md << "\n|---|---|";
+    for (std::size_t k = 0; k < a["values"].size(); ++k) md << "---|";
+    md << "\n";
+    for (const json& row : a["cases"]) {
+      md << "| " << row["case"].get<std::string>() << " | " << number_or_dash(row["area_fraction"])
+         << " |";
+      for (const json& v : a["values"]) {
+        const json& m = row["mu_eff_final"];
+        md << " " << (m.contains(v.get<std::string>()) ? mean_pm(m[v.get<std::string>()]) : "–")
+           << " |";
+      }
+      md << "\n";
+    }
   }
   md << "\n## Runs\n\n| run | φ | N | rows | t1 of μ_eff (" << t << ") | t1 of E (" << t
      << ") |\n|---|---|---|---|---|---|\n";

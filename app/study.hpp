@@ -10,15 +10,20 @@
 
 namespace mrf::app {
 
-/// The runs of one case: its name and the names of its run directories (one per seed).
+/// The runs of one case (and one value of the study's varied key): its name and the names
+/// of its run directories (one per seed).
 struct StudyGroup {
   std::string name;
   std::vector<std::string> runs;
+  std::string case_name = {};  ///< the case file's stem
+  std::string variant = {};    ///< the varied key's value (as TOML), empty if none varies
 };
 
 /// study.json: `analysis` is analyze_runs() of every run of the study; `groups` says which
-/// runs belong to which case; `about` (study file, quick, overrides, wall time, ...) is
-/// copied in as is.
+/// runs belong to which case; `about` (study file, quick, overrides, vary, wall time, ...)
+/// is copied in as is. Where the study varies a key (about["vary"]), the power laws across
+/// area fractions are fitted per value (`power_law_by_value`; `power_law` is the first
+/// value's) and `mu_eff_against` tables μ_eff at t_end per case against the values.
 nlohmann::json study_results(const nlohmann::json& analysis, const std::vector<StudyGroup>& groups,
                              const nlohmann::json& about);
 

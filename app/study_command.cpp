@@ -1,10 +1,10 @@
 // mrfluid study STUDY.toml --out DIR: the seed's whole numerical experiment (SPEC §6) in one
-// command. Every (case, seed) of the study file is one run in DIR/<case>-s<seed>/, with the
-// files of `mrfluid run`; all runs go at the same time on one engine::Scheduler, so that
-// independent runs interleave on the cores. A second invocation continues the runs that
-// were cut short and skips the finished ones. Then the fits per run, the spread over seeds,
-// the power laws across area fractions (study.hpp), study.json, study.md and the figures.
-// docs/seed-study.md.
+// command. Every (case, seed) of the study file, and every value of its [vary] key, is one
+// run in DIR/<case>[-<name>]-s<seed>/, with the files of `mrfluid run`; all runs go at the same
+// time on one engine::Scheduler, so that independent runs interleave on the cores. A second
+// invocation continues the runs that were cut short and skips the finished ones. Then the fits per
+// run, the spread over seeds, the power laws across area fractions (study.hpp), study.json,
+// study.md and the figures. docs/seed-study.md.
 #include <spdlog/logger.h>
 #include <spdlog/sinks/basic_file_sink.h>
 
@@ -23,6 +23,7 @@
 #include <mrfluid/io/units.hpp>
 #include <mutex>
 #include <nlohmann/json.hpp>
+#include <set>
 #include <sstream>
 #include <thread>
 
@@ -53,8 +54,9 @@ struct StudyArgs {
 struct StudyRun {
   // skip: finished already; hold: not finished, and left as it is (--only).
   enum class Action { start, resume, skip, hold };
-  std::string name;  // <case stem>-s<seed>: the directory's name
-  std::string stem;  // the case's
+  std::string name;   // <case stem>[-<variant tag>]-s<seed>: the directory's name
+  std::string stem;   // the case's
+  std::string group;  // <case stem>[-<variant tag>]: the runs that differ only in the seed
   fs::path dir;
   io::Case c;
   Action action = Action::start;
@@ -98,11 +100,14 @@ std::vector<std::string> scaled(const io::StudyPlan& plan, const io::StudyCase& 
           "domain.size=[" + number(p.Lx * side) + ", " + number(p.Ly * side) + "]"};
 }
 
-// The case of one run: the study's overrides, the quick scale, the seed, then --set.
-io::Case run_case(const io::StudyPlan& plan, const io::StudyCase& sc, long seed,
+// The case of one run: the study's overrides, its variant's, the quick scale, the seed,
+// then --set.
+io::Case run_case(const io::StudyPlan& plan, const io::StudyCase& sc,
+                  const io::StudyVariant& variant, long seed,
                   const std::vector<std::string>& command_line) {
   try {
     std::vector<std::string> sets = plan.overrides;
+    if (!variant.override.empty()) sets.push_back(variant.override);
     sets.insert(sets.end(), command_line.begin(), command_line.end());
     if (plan.scale != 1) {
       const auto more = scaled(plan, sc, sets);
@@ -310,14 +315,20 @@ void check_study_directory(const fs::path& out, const std::vector<std::unique_pt
                         "it); --force writes into it, or give another --out");
 }
 
-// --only: the runs named (<case>-s<seed>) or of the cases named (<case>) are started or
-// continued; every other run not yet finished is held, left as it is and out of the tables.
-// Throws io::ConfigError on a name that is neither.
+// --only: the runs named (<case>[-<tag>]-s<seed>), those of the cases named (<case>, every
+// variant) or of a case's variant (<case>-<tag>) are started or continued; every other run
+// not yet finished is held, left as it is and out of the tables. Throws io::ConfigError on
+// a name that is none of these.
 void select_runs(std::vector<std::unique_ptr<StudyRun>>& runs,
                  const std::vector<std::string>& only) {
+  const auto named = [&](const StudyRun& r) {
+    return std::any_of(only.begin(), only.end(), [&](const std::string& name) {
+      return r.name == name || r.stem == name || r.group == name;
+    });
+  };
   for (const std::string& name : only) {
     const bool known = std::any_of(runs.begin(), runs.end(), [&](const auto& r) {
-      return r->name == name || r->stem == name;
+      return r->name == name || r->stem == name || r->group == name;
     });
     if (!known) {
       std::string names;
@@ -326,11 +337,16 @@ void select_runs(std::vector<std::unique_ptr<StudyRun>>& runs,
                             ": not a run or case of this study (its runs: " + names + ")");
     }
   }
-  for (auto& r : runs) {
-    const bool chosen = std::find(only.begin(), only.end(), r->name) != only.end() ||
-                        std::find(only.begin(), only.end(), r->stem) != only.end();
-    if (!chosen && r->action != StudyRun::Action::skip) r->action = StudyRun::Action::hold;
-  }
+  for (auto& r : runs)
+    if (!named(*r) && r->action != StudyRun::Action::skip) r->action = StudyRun::Action::hold;
+}
+
+// study.json's "vary": the key and, per value, its tag; null when nothing varies.
+nlohmann::json vary_json(const io::StudyPlan& plan) {
+  if (plan.vary_key.empty()) return nullptr;
+  nlohmann::json values = nlohmann::json::array(), tags = nlohmann::json::array();
+  for (const io::StudyVariant& v : plan.variants) values.push_back(v.value), tags.push_back(v.tag);
+  return {{"key", plan.vary_key}, {"values", values}, {"tags", tags}};
 }
 
 int run_study(const StudyArgs& args) {
@@ -343,21 +359,28 @@ int run_study(const StudyArgs& args) {
   // Every case loaded and every directory checked before anything runs or is written.
   std::vector<std::unique_ptr<StudyRun>> runs;
   std::vector<StudyGroup> groups;
-  for (const io::StudyCase& sc : plan.cases) {
-    StudyGroup& group = groups.emplace_back(StudyGroup{sc.stem, {}});
-    for (long seed : plan.seeds) {
-      auto r = std::make_unique<StudyRun>();
-      r->name = sc.stem + "-s" + std::to_string(seed);
-      r->stem = sc.stem;
-      r->dir = out / r->name;
-      r->c = run_case(plan, sc, seed, args.overrides);
-      if (seed == plan.seeds.front())
-        for (const std::string& warning : r->c.warnings)
-          std::cerr << "mrfluid: warning: " << warning << '\n';
-      group.runs.push_back(r->name);
-      runs.push_back(std::move(r));
+  std::set<std::string> names;
+  for (const io::StudyCase& sc : plan.cases)
+    for (const io::StudyVariant& v : plan.variants) {
+      const std::string prefix = v.tag.empty() ? sc.stem : sc.stem + "-" + v.tag;
+      StudyGroup& group = groups.emplace_back(StudyGroup{prefix, {}, sc.stem, v.value});
+      for (long seed : plan.seeds) {
+        auto r = std::make_unique<StudyRun>();
+        r->name = prefix + "-s" + std::to_string(seed);
+        r->stem = sc.stem;
+        r->group = prefix;
+        if (!names.insert(r->name).second)
+          throw io::ConfigError(plan.source + ": two runs would be named " + r->name +
+                                " (a case's name and a variant's tag run together)");
+        r->dir = out / r->name;
+        r->c = run_case(plan, sc, v, seed, args.overrides);
+        if (seed == plan.seeds.front() && &v == &plan.variants.front())
+          for (const std::string& warning : r->c.warnings)
+            std::cerr << "mrfluid: warning: " << warning << '\n';
+        group.runs.push_back(r->name);
+        runs.push_back(std::move(r));
+      }
     }
-  }
   check_study_directory(out, runs, args.force);
   for (auto& r : runs) plan_directory(*r, args.force);
   if (!args.only.empty()) select_runs(runs, args.only);
@@ -369,8 +392,11 @@ int run_study(const StudyArgs& args) {
     skipped += r->action == StudyRun::Action::skip;
     held += r->action == StudyRun::Action::hold;
   }
-  log.log().info("mrfluid {} study {}{}: {} cases x {} seeds, {} to run, {} finished already{}",
+  log.log().info("mrfluid {} study {}{}: {} cases x {}{} seeds, {} to run, {} finished already{}",
                  MRFLUID_VERSION, plan.source, plan.quick ? " --quick" : "", plan.cases.size(),
+                 plan.vary_key.empty()
+                     ? std::string()
+                     : std::to_string(plan.variants.size()) + " values of " + plan.vary_key + " x ",
                  plan.seeds.size(), runs.size() - skipped - held, skipped,
                  held ? ", " + std::to_string(held) + " held back (--only)" : std::string());
   const Clock::time_point start = Clock::now();
@@ -427,6 +453,7 @@ int run_study(const StudyArgs& args) {
                                 {"quick", plan.quick},
                                 {"seeds", plan.seeds},
                                 {"overrides", plan.overrides},
+                                {"vary", vary_json(plan)},
                                 {"only", args.only},
                                 {"runs_held", held},
                                 {"command_line_overrides", args.overrides},
@@ -451,12 +478,15 @@ Command add_study_command(CLI::App& app) {
   auto args = std::make_shared<StudyArgs>();
   CLI::App* study = app.add_subcommand(
       "study",
-      "Run every case x seed of a study file at the same time on one scheduler (or continue "
-      "them), then fit mu_eff(t) and E(t), the spread over seeds and t1 against the area "
+      "Run every case x seed (x value of its [vary] key) of a study file at the same time on "
+      "one scheduler (or continue them), then fit mu_eff(t) and E(t), the spread over seeds and t1 "
+      "against the area "
       "fraction, writing study.json, study.md and figures/ into --out DIR");
   study->add_option("study", args->file, "study file (TOML; docs/config.md, \"Study files\")")
       ->required();
-  study->add_option("--out,-o", args->out, "the study's directory (runs in DIR/<case>-s<seed>)")
+  study
+      ->add_option("--out,-o", args->out,
+                   "the study's directory (runs in DIR/<case>[-<value's name>]-s<seed>)")
       ->required();
   study
       ->add_option("--set", args->overrides,
@@ -469,7 +499,8 @@ Command add_study_command(CLI::App& app) {
       ->check(CLI::NonNegativeNumber);
   study
       ->add_option("--only", args->only,
-                   "start or continue only these runs (<case>-s<seed>) or cases (<case>); "
+                   "start or continue only these runs (<case>[-<name>]-s<seed>), cases "
+                   "(<case>) or one value of a case (<case>-<name>); "
                    "the others not yet finished are left as they are and out of the tables "
                    "(repeatable, or comma-separated)")
       ->delimiter(',')

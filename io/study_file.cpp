@@ -4,6 +4,7 @@
 #include <toml++/toml.h>
 
 #include <algorithm>
+#include <cctype>
 #include <fstream>
 #include <mrfluid/io/config_error.hpp>
 #include <mrfluid/io/detail/case_table.hpp>
@@ -20,8 +21,17 @@ namespace fs = std::filesystem;
 using detail::fail;
 
 // The keys of a study file and of its [quick] table (docs/config.md, "Study files").
-constexpr std::string_view kTopKeys[] = {"cases", "seeds", "set", "quick"};
-constexpr std::string_view kQuickKeys[] = {"cases", "seeds", "set", "scale"};
+constexpr std::string_view kTopKeys[] = {"cases", "seeds", "set", "quick", "vary"};
+constexpr std::string_view kQuickKeys[] = {"cases", "seeds", "set", "scale", "vary"};
+constexpr std::string_view kVaryKeys[] = {"key", "values", "names"};
+
+// A tag goes into directory names: letters, digits and . _ + - only.
+bool safe_tag(std::string_view tag) {
+  return !tag.empty() && std::all_of(tag.begin(), tag.end(), [](char c) {
+    return std::isalnum(static_cast<unsigned char>(c)) || c == '.' || c == '_' || c == '+' ||
+           c == '-';
+  });
+}
 
 class StudyReader {
  public:
@@ -33,8 +43,14 @@ class StudyReader {
       if (std::find(known.begin(), known.end(), key.str()) != known.end()) continue;
       std::string list;
       for (std::string_view k : known) list += (list.empty() ? "" : ", ") + std::string(k);
+      std::string owner = "a study file";
+      if (!prefix.empty()) {  // "[vary]" for "vary."
+        owner = "[";
+        owner.append(prefix.substr(0, prefix.size() - 1));
+        owner += ']';
+      }
       fail(detail::where(key.source(), file_), "unknown key " + std::string(prefix) +
-                                                   std::string(key.str()) + " (a study file has " +
+                                                   std::string(key.str()) + " (" + owner + " has " +
                                                    list + ")");
     }
   }
@@ -104,6 +120,60 @@ class StudyReader {
         true);
   }
 
+  // [vary]: key, values (scalars, distinct) and optional names; each value's override is
+  // tried on an empty case as `set`'s are.
+  // `path` is "vary" or "quick.vary".
+  void vary(const toml::node& node, std::string_view path, StudyPlan& plan) const {
+    const std::string p(path);
+    const toml::table* table = node.as_table();
+    if (!table) bad(node, path, "expected a table [" + p + "]");
+    check_keys(*table, kVaryKeys, p + ".");
+    const toml::node* key = table->get("key");
+    if (!key) fail(detail::where(node, file_), p + ".key: required, the case key to vary");
+    if (!key->is_string() || key->as_string()->get().find('=') != std::string::npos)
+      bad(*key, p + ".key", "expected a case key \"section.key\" (string)");
+    plan.vary_key = key->as_string()->get();
+    if (plan.vary_key.starts_with("particles.seed"))
+      bad(*key, p + ".key", "particles.seed is the study's: give the seeds in `seeds`");
+    if (!table->get("values")) fail(detail::where(node, file_), p + ".values: required");
+    std::vector<StudyVariant> variants;
+    const std::string leaf = plan.vary_key.substr(plan.vary_key.rfind('.') + 1);
+    array(*table, "values", p + ".values", "values", [&](const toml::node& item) {
+      if (!(item.is_number() || item.is_boolean() || item.is_string()))
+        bad(item, p + ".values", "expected a number, a boolean or a string");
+      StudyVariant v;
+      v.value = detail::show(item);
+      for (const auto& other : variants)
+        if (other.value == v.value) bad(item, p + ".values", "the value is listed twice");
+      v.override = plan.vary_key + "=" + v.value;
+      toml::table scratch;
+      detail::apply_override(scratch, v.override, detail::where(item, file_) + ": " + p);
+      std::string plain = v.value;
+      std::erase(plain, '"');
+      v.tag = leaf + "-" + plain;
+      variants.push_back(std::move(v));
+    });
+    std::size_t n = 0;
+    array(*table, "names", p + ".names", "names (strings)", [&](const toml::node& item) {
+      const auto* name = item.as_string();
+      if (!name || !safe_tag(name->get()))
+        bad(item, p + ".names",
+            "expected a name of letters, digits and . _ + - (it goes into the runs' directory "
+            "names)");
+      if (n >= variants.size()) bad(item, p + ".names", "more names than values");
+      for (std::size_t k = 0; k < n; ++k)
+        if (variants[k].tag == name->get()) bad(item, p + ".names", "the name is listed twice");
+      variants[n++].tag = name->get();
+    });
+    if (table->get("names") && n < variants.size())
+      bad(*table->get("names"), p + ".names", "one name per value");
+    for (const auto& v : variants)
+      if (!safe_tag(v.tag))
+        fail(detail::where(node, file_),
+             p + ": the value " + v.value + " cannot name a directory; give " + p + ".names");
+    plan.variants = std::move(variants);
+  }
+
   [[noreturn]] void bad(const toml::node& node, std::string_view path,
                         const std::string& problem) const {
     fail(detail::where(node, file_),
@@ -136,6 +206,7 @@ StudyPlan parse_study(std::string_view toml_text, std::string_view source_name, 
   plan.seeds = reader.seeds(root, "seeds");
   if (plan.seeds.empty()) plan.seeds = {1};
   reader.overrides(root, "set", plan.overrides);
+  if (const toml::node* vary = root.get("vary")) reader.vary(*vary, "vary", plan);
 
   const toml::node* quick_node = root.get("quick");
   if (!quick_node) return plan;
@@ -155,7 +226,13 @@ StudyPlan parse_study(std::string_view toml_text, std::string_view source_name, 
     scale = *value;
     if (quick) plan.where_scale = detail::where(*s, reader.file());
   }
+  StudyPlan quick_vary;
+  if (const toml::node* vary = q->get("vary")) reader.vary(*vary, "quick.vary", quick_vary);
   if (!quick) return plan;
+  if (!quick_vary.vary_key.empty()) {
+    plan.vary_key = std::move(quick_vary.vary_key);
+    plan.variants = std::move(quick_vary.variants);
+  }
   if (!cases.empty()) plan.cases = std::move(cases);
   if (!seeds.empty()) plan.seeds = std::move(seeds);
   plan.overrides.insert(plan.overrides.end(), sets.begin(), sets.end());

@@ -92,3 +92,6 @@ foreach(mode run errors)
   add_test(NAME app_study_${mode} COMMAND ${check_study} ${mode} ${mrfluid}
                                           ${PROJECT_SOURCE_DIR}/examples/seed-study.toml)
 endforeach()
+# A study that varies one key ([vary]): examples/gap-study.toml's --quick variant.
+add_test(NAME app_study_vary COMMAND ${check_study} vary ${mrfluid}
+                                     ${PROJECT_SOURCE_DIR}/examples/gap-study.toml)

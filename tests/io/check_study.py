@@ -12,6 +12,11 @@
                                         directory is refused (exit 2) unless --force
   check_study.py errors MRFLUID STUDY   bad study files and command lines: exit 2, the
                                         file:line and key named, nothing written
+  check_study.py vary MRFLUID STUDY     a study that varies one key ([vary]; the --quick
+                                        variant of examples/gap-study.toml): a run per case,
+                                        value and seed with that value in its config, the
+                                        power laws per value, mu_eff at t_end against the
+                                        values, --only of one case's value
 Needs h5py (python3-h5py).
 """
 import json
@@ -262,6 +267,25 @@ BAD = [  # (study file text, what the message must name)
     ('cases = ["seed-10.toml"]\nset = ["solver.accuracy=2.0"]\n',
      ["study.toml:1:10", "seed-10.toml", "solver.accuracy"]),
     ('cases = ["seed-10.toml"\n', ["study.toml:", "TOML syntax error"]),
+    ('cases = ["seed-10.toml"]\n[vary]\nkey = "dynamics.gap_mn"\nvalues = [1e-7]\n',
+     ["study.toml:4:11", "dynamics.gap_mn", "did you mean dynamics.gap_min"]),
+    ('cases = ["seed-10.toml"]\n[vary]\nvalues = [1e-7]\n', ["study.toml:2:1", "vary.key"]),
+    ('cases = ["seed-10.toml"]\n[vary]\nkey = "dynamics.gap_min"\nvalues = []\n',
+     ["study.toml:4:10", "vary.values", "non-empty"]),
+    ('cases = ["seed-10.toml"]\n[vary]\nkey = "dynamics.gap_min"\nvalues = [1e-7, 1e-7]\n',
+     ["study.toml:4:17", "twice"]),
+    ('cases = ["seed-10.toml"]\n[vary]\nkey = "dynamics.gap_min"\nvalues = [1e-7, 2e-7]\n'
+     'names = ["a"]\n', ["study.toml:5:9", "one name per value"]),
+    ('cases = ["seed-10.toml"]\n[vary]\nkey = "dynamics.gap_min"\nvalues = [1e-7]\n'
+     'names = ["a/b"]\n', ["study.toml:5:10", "vary.names", "directory"]),
+    ('cases = ["seed-10.toml"]\n[vary]\nkey = "particles.seed"\nvalues = [1, 2]\n',
+     ["study.toml:3:7", "seeds"]),
+    ('cases = ["seed-10.toml"]\n[vary]\nkey = "dynamics.gap_min"\nvalues = [-1.0]\n',
+     ["study.toml:1:10", "dynamics.gap_min = -1.0"]),
+    ('cases = ["seed-10.toml"]\n[vary]\nkey = "dynamics.gap_min"\nvalues = [[1, 2]]\n',
+     ["study.toml:4:11", "a number, a boolean or a string"]),
+    ('cases = ["seed-10.toml"]\n[quick.vary]\nkey = "dynamics.gap_min"\nvalues = [1e-7]\n'
+     'labels = ["a"]\n', ["study.toml:5:1", "quick.vary.labels"]),
 ]
 
 
@@ -339,7 +363,88 @@ def check_mixed_units(exe, tmp):
         assert f.read().count("different units") == 4
 
 
+def check_vary(exe, study_file):
+    """The --quick variant of a study with [quick.vary]: every case at every value."""
+    with open(study_file, "rb") as f:
+        top = tomllib.load(f)
+    plan = top["quick"]
+    vary = plan["vary"]
+    seeds = plan.get("seeds", top.get("seeds", [1]))
+    cases = [c[:-5] for c in plan["cases"]]
+    groups = [f"{c}-{n}" for c in cases for n in vary["names"]]
+    names = [f"{g}-s{s}" for g in groups for s in seeds]
+    tmp = tempfile.mkdtemp(prefix="mrfluid-study-vary-")
+    try:
+        a = os.path.join(tmp, "a")
+        p, _ = study(exe, study_file, "--quick", "--out", a, "--threads", "2", "--no-figures")
+        assert f"x {len(vary['values'])} values of {vary['key']} x" in p.stderr, p.stderr
+        j = load(os.path.join(a, "study.json"))
+        assert [r["name"] for r in j["runs"]] == names, [r["name"] for r in j["runs"]]
+        assert [c["name"] for c in j["cases"]] == groups
+        section, key = vary["key"].split(".")
+        finals = {}
+        for run in j["runs"]:
+            d = os.path.join(a, run["name"])
+            with open(os.path.join(d, "config.toml"), "rb") as f:
+                config = tomllib.load(f)
+            tag = run["name"].rsplit("-s", 1)[0]
+            value = vary["values"][vary["names"].index(tag.split("-", 2)[2])]
+            assert config[section][key] == value, (run["name"], config[section][key], value)
+            assert config["particles"]["seed"] == int(run["name"].rsplit("-s", 1)[1])
+            check_outputs(d, run["particles"], config["dynamics"]["t_end"], every=5,
+                          time_unit="s", length_unit="m")
+            finals[run["name"]] = load(os.path.join(d, "summary.json"))["final"]["mu_eff"]
+        assert j["vary"]["key"] == vary["key"] and j["vary"]["tags"] == vary["names"]
+        assert [float(v) for v in j["vary"]["values"]] == vary["values"], j["vary"]
+        for c in j["cases"]:
+            assert c["case"] in cases and float(c["variant"]) in vary["values"], c
+        # A power law across the fractions at each value, over that value's cases only.
+        by_value = j["power_law_by_value"]
+        assert [law["value"] for law in by_value] == j["vary"]["values"]
+        assert j["power_law"] == by_value[0]
+        for law in by_value:
+            mine = [c["name"] for c in j["cases"] if c["variant"] == law["value"]]
+            for o in ("mu_eff", "kinetic_energy"):
+                assert set(law[o]["cases"]) <= set(mine), (law[o]["cases"], mine)
+        # mu_eff at t_end per case against the values: the runs' own finals.
+        against = j["mu_eff_against"]
+        assert [row["case"] for row in against["cases"]] == cases
+        for row in against["cases"]:
+            for value, tag in zip(j["vary"]["values"], vary["names"]):
+                mine = [finals[f"{row['case']}-{tag}-s{s}"] for s in seeds]
+                assert row["mu_eff_final"][value]["values"] == mine, (row, mine)
+        with open(os.path.join(a, "study.md")) as f:
+            md = f.read()
+        header = "| case | φ |" + "".join(f" {t} ({v}) |" for t, v in
+                                           zip(vary["names"], j["vary"]["values"]))
+        assert f"## μ_eff at t_end against {vary['key']}" in md and header in md, md
+        for row in against["cases"]:
+            cells = [row["mu_eff_final"][v]["mean"] for v in j["vary"]["values"]]
+            line = next(l for l in md.splitlines() if l.startswith(f"| {row['case']} | ")
+                        and l.count("|") == len(cells) + 3)
+            got = [float(x.split("±")[0]) for x in line.split("|")[3:-1]]
+            assert all(abs(g - c) <= 5e-4 * abs(c) for g, c in zip(got, cells)), (line, cells)
+        assert f"| μ_eff ({vary['key']} = {j['vary']['values'][0]}) |" in md
+
+        # Again: nothing to run. --only one case's value (<case>-<name>) runs just its seeds.
+        p, _ = study(exe, study_file, "--quick", "--out", a, "--threads", "2", "--no-figures")
+        assert f"{len(names)} finished already" in p.stderr, p.stderr
+        c = os.path.join(tmp, "c")
+        p, _ = study(exe, study_file, "--quick", "--out", c, "--threads", "2", "--no-figures",
+                     "--only", groups[-1])
+        assert f"{len(seeds)} to run, 0 finished already, {len(names) - len(seeds)} held back" \
+            in p.stderr, p.stderr
+        assert [r["name"] for r in load(os.path.join(c, "study.json"))["runs"]] == \
+            [f"{groups[-1]}-s{s}" for s in seeds]
+        for s in seeds:
+            name = f"{groups[-1]}-s{s}"
+            assert np.array_equal(final_positions(os.path.join(a, name))[1],
+                                  final_positions(os.path.join(c, name))[1]), name
+    finally:
+        shutil.rmtree(tmp)
+
+
 if __name__ == "__main__":
     mode, exe, study_file = sys.argv[1:4]
-    {"run": check_run, "errors": check_errors}[mode](exe, study_file)
+    {"run": check_run, "errors": check_errors, "vary": check_vary}[mode](exe, study_file)
     print(f"check_study {mode}: ok")
