@@ -47,7 +47,7 @@ struct StudyArgs {
   std::vector<std::string> overrides;  // --set, after the study's own
   std::vector<std::string> only;       // --only: the runs (or cases) to start or continue
   int threads = 0;
-  bool quick = false, force = false, figures = true;
+  bool quick = false, force = false, figures = true, check = false;
 };
 
 // One (case, seed) of the study and what this invocation does with its directory.
@@ -341,6 +341,34 @@ void select_runs(std::vector<std::unique_ptr<StudyRun>>& runs,
     if (!named(*r) && r->action != StudyRun::Action::skip) r->action = StudyRun::Action::hold;
 }
 
+// --check: what the study would run, and with --out what it would do with each directory.
+void print_plan(const io::StudyPlan& plan, const std::vector<std::unique_ptr<StudyRun>>& runs,
+                bool directories) {
+  std::cout << "ok: " << plan.source << (plan.quick ? " --quick" : "") << ": " << runs.size()
+            << " runs (" << plan.cases.size() << " cases x "
+            << (plan.vary_key.empty()
+                    ? std::string()
+                    : std::to_string(plan.variants.size()) + " values of " + plan.vary_key + " x ")
+            << plan.seeds.size() << " seeds)\n";
+  for (const auto& r : runs) {
+    std::cout << "  " << r->name << ": ";
+    if (r->action == StudyRun::Action::hold) {
+      std::cout << "held back (--only)\n";
+      continue;
+    }
+    if (r->action == StudyRun::Action::skip) {
+      std::cout << "finished\n";
+      continue;
+    }
+    if (r->action == StudyRun::Action::resume)
+      std::cout << "continue from t = " << r->saved->checkpoint.t * io::time_unit(r->c) << " "
+                << io::unit_names(r->c).time << " (step " << r->saved->checkpoint.step << ")\n";
+    else
+      std::cout << (directories ? (r->replace ? "start over" : "start") : "to run") << "; "
+                << describe(r->c) << '\n';
+  }
+}
+
 // study.json's "vary": the key and, per value, its tag; null when nothing varies.
 nlohmann::json vary_json(const io::StudyPlan& plan) {
   if (plan.vary_key.empty()) return nullptr;
@@ -355,6 +383,8 @@ int run_study(const StudyArgs& args) {
       throw io::ConfigError("mrfluid study: --set " + s +
                             ": the seeds are the study file's (`seeds`)");
   const io::StudyPlan plan = io::load_study(args.file, args.quick);
+  if (args.out.empty() && !args.check)
+    throw io::ConfigError("mrfluid study: --out DIR is required (or --check)");
   const fs::path out = args.out;
   // Every case loaded and every directory checked before anything runs or is written.
   std::vector<std::unique_ptr<StudyRun>> runs;
@@ -381,9 +411,15 @@ int run_study(const StudyArgs& args) {
         runs.push_back(std::move(r));
       }
     }
-  check_study_directory(out, runs, args.force);
-  for (auto& r : runs) plan_directory(*r, args.force);
+  if (!out.empty()) {
+    check_study_directory(out, runs, args.force);
+    for (auto& r : runs) plan_directory(*r, args.force);
+  }
   if (!args.only.empty()) select_runs(runs, args.only);
+  if (args.check) {
+    print_plan(plan, runs, !out.empty());
+    return 0;
+  }
 
   fs::create_directories(out);
   io::CommandLog log(out / "study.log");
@@ -484,10 +520,12 @@ Command add_study_command(CLI::App& app) {
       "fraction, writing study.json, study.md and figures/ into --out DIR");
   study->add_option("study", args->file, "study file (TOML; docs/config.md, \"Study files\")")
       ->required();
-  study
-      ->add_option("--out,-o", args->out,
-                   "the study's directory (runs in DIR/<case>[-<value's name>]-s<seed>)")
-      ->required();
+  study->add_option("--out,-o", args->out,
+                    "the study's directory (runs in DIR/<case>[-<value's name>]-s<seed>); "
+                    "required unless --check");
+  study->add_flag("--check", args->check,
+                  "check the study file and its cases (and --out, if given) without running; "
+                  "prints each run and what would be done with it");
   study
       ->add_option("--set", args->overrides,
                    "override a key of every case: section.key=value (repeatable; after the "

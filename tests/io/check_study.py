@@ -16,7 +16,7 @@
                                         variant of examples/gap-study.toml): a run per case,
                                         value and seed with that value in its config, the
                                         power laws per value, mu_eff at t_end against the
-                                        values, --only of one case's value
+                                        values, --only of one case's value, --check
 Needs h5py (python3-h5py).
 """
 import json
@@ -312,6 +312,8 @@ def check_errors(exe, study_file):
         p, _ = study(exe, study_file, "--quick", "--out", out, "--only", "seed-99", expect=2)
         assert "--only seed-99" in p.stderr and "seed-10-s1" in p.stderr, p.stderr
         study(exe, os.path.join(tmp, "absent.toml"), "--out", out, expect=2)
+        p, _ = study(exe, study_file, expect=2)
+        assert "--out DIR is required (or --check)" in p.stderr, p.stderr
         assert not os.path.exists(out)
         # An --out that holds something else is not written into without --force.
         os.mkdir(out)
@@ -376,6 +378,17 @@ def check_vary(exe, study_file):
     tmp = tempfile.mkdtemp(prefix="mrfluid-study-vary-")
     try:
         a = os.path.join(tmp, "a")
+        # --check: the plan, one line per run, and nothing written.
+        p, _ = study(exe, study_file, "--quick", "--check")
+        lines = p.stdout.splitlines()
+        assert lines[0].endswith(f": {len(names)} runs ({len(cases)} cases x "
+                                 f"{len(vary['values'])} values of {vary['key']} x "
+                                 f"{len(seeds)} seeds)"), lines[0]
+        assert [l.split(":")[0].strip() for l in lines[1:]] == names, lines
+        assert all(": to run; " in l for l in lines[1:]), lines
+        p, _ = study(exe, study_file, "--quick", "--check", "--out", a)
+        assert all(": start; " in l for l in p.stdout.splitlines()[1:]), p.stdout
+        assert not os.path.exists(a)
         p, _ = study(exe, study_file, "--quick", "--out", a, "--threads", "2", "--no-figures")
         assert f"x {len(vary['values'])} values of {vary['key']} x" in p.stderr, p.stderr
         j = load(os.path.join(a, "study.json"))
@@ -427,6 +440,8 @@ def check_vary(exe, study_file):
         assert f"| μ_eff ({vary['key']} = {j['vary']['values'][0]}) |" in md
 
         # Again: nothing to run. --only one case's value (<case>-<name>) runs just its seeds.
+        p, _ = study(exe, study_file, "--quick", "--check", "--out", a)
+        assert all(l.endswith(": finished") for l in p.stdout.splitlines()[1:]), p.stdout
         p, _ = study(exe, study_file, "--quick", "--out", a, "--threads", "2", "--no-figures")
         assert f"{len(names)} finished already" in p.stderr, p.stderr
         c = os.path.join(tmp, "c")
