@@ -36,10 +36,12 @@ Command add_plot_command(CLI::App& app);
 Command add_study_command(CLI::App& app);
 
 /// The figures of `mrfluid plot` for `analysis` (analyze_runs' JSON) in `out`, with the
-/// analysis written beside them as analysis.json (plot_command.cpp; mrfluid study uses it).
+/// analysis written beside them as analysis.json (plot_command.cpp; mrfluid study uses it,
+/// and passes its study.json as `study` for the figure of a [vary] study's sweep).
 /// Throws std::runtime_error when no Python with h5py and matplotlib is found or the
 /// script fails.
 void plot_analysis(const nlohmann::json& analysis, const std::filesystem::path& out,
-                   const std::string& formats = "png,svg", const std::vector<double>& times = {});
+                   const std::string& formats = "png,svg", const std::vector<double>& times = {},
+                   const std::filesystem::path& study = {});
 
 }  // namespace mrf::app

@@ -8,10 +8,13 @@
   t1.<fmt>                t1 against the area fraction with the power law A phi^-n + C
                           (solid) and the line A phi^-n (dashed),
                           from mu_eff and from E (Fig. 5, 7), when the analysis has one
+  mu_eff_against.<fmt>    with --study (a study that varies a key): mu_eff at t_end per case
+                          against the key's values, mean and spread over the seeds
 
 `mrfluid plot DIR...` runs the analysis, writes it to FIGDIR/analysis.json and calls
 
   mrfluid_plot.py --analysis FIGDIR/analysis.json --out FIGDIR [--format png,svg] [--times T,...]
+                  [--study DIR/study.json]
 
 Reads each run's observables.csv and trajectory.h5 (docs/output.md). Needs h5py, numpy and
 matplotlib (Debian: python3-h5py, python3-matplotlib).
@@ -214,12 +217,47 @@ def relaxation_times(analysis, out, formats, written):
     save(fig, out, "t1", formats, written)
 
 
+def against(study, out, formats, written):
+    """mu_eff at t_end of every case against the study's varied key (its [vary] values)."""
+    table = study.get("mu_eff_against")
+    if not table:
+        return
+    values, tags = table["values"], table["tags"]
+    try:
+        x = [float(v) for v in values]
+        numeric = True
+    except ValueError:
+        x, numeric = list(range(len(values))), False
+    fig, ax = plt.subplots(figsize=(6, 4.5), layout="constrained")
+    for row in table["cases"]:
+        points = [(xi, row["mu_eff_final"][v]) for xi, v in zip(x, values)
+                  if v in row["mu_eff_final"] and row["mu_eff_final"][v]["mean"] is not None]
+        if not points:
+            continue
+        mean = [p["mean"] for _, p in points]
+        sd = [p["std_dev"] or 0 for _, p in points]
+        phi = row["area_fraction"]
+        name = row["case"] + (f" (φ = {phi:.3f})" if phi is not None else "")
+        ax.errorbar([xi for xi, _ in points], mean, yerr=sd, fmt="o-", ms=4, capsize=2,
+                    label=name)
+    if numeric and min(x) > 0 and max(x) >= 4 * min(x):
+        ax.set_xscale("log")
+    ax.set_xticks(x, [f"{t}\n{v}" for t, v in zip(tags, values)])
+    ax.minorticks_off()
+    ax.set_xlabel(table["key"])
+    ax.set_ylabel("μ_eff at t_end")
+    ax.set_title(f"μ_eff at the end of each run against {table['key']}", fontsize=10)
+    ax.legend(fontsize=8)
+    save(fig, out, "mu_eff_against", formats, written)
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--analysis", required=True, help="analysis JSON of mrfluid analyze")
     parser.add_argument("--out", required=True, help="directory for the figures")
     parser.add_argument("--format", default="png,svg", help="comma-separated: png, svg, pdf")
     parser.add_argument("--times", default="", help="snapshot times, comma-separated")
+    parser.add_argument("--study", default="", help="study.json of mrfluid study")
     args = parser.parse_args()
     formats = [f for f in args.format.split(",") if f]
     try:
@@ -243,6 +281,9 @@ def main():
     relaxation(runs, "mu_eff", args.out, formats, written)
     relaxation(runs, "kinetic_energy", args.out, formats, written)
     relaxation_times(analysis, args.out, formats, written)
+    if args.study:
+        with open(args.study) as f:
+            against(json.load(f), args.out, formats, written)
     for path in written:
         print(path)
 

@@ -114,7 +114,7 @@ int run_plot(const PlotArgs& args) {
 }  // namespace
 
 void plot_analysis(const nlohmann::json& analysis, const fs::path& out, const std::string& formats,
-                   const std::vector<double>& times) {
+                   const std::vector<double>& times, const fs::path& study) {
   const std::string python = find_python();
   const fs::path script = find_script();
   fs::create_directories(out);
@@ -132,6 +132,7 @@ void plot_analysis(const nlohmann::json& analysis, const fs::path& out, const st
     }
     command.insert(command.end(), {"--times", list});
   }
+  if (!study.empty()) command.insert(command.end(), {"--study", study.string()});
   const int status = run_program(command, false);
   if (status != 0)
     throw std::runtime_error(script.string() + " failed (exit status " + std::to_string(status) +

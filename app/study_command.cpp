@@ -502,7 +502,7 @@ int run_study(const StudyArgs& args) {
   write_file_atomically(out / "study.md", study_markdown(results));
   log.log().info("wrote {} and {}", (out / "study.json").string(), (out / "study.md").string());
   if (args.figures) {
-    plot_analysis(analysis, out / "figures");
+    plot_analysis(analysis, out / "figures", "png,svg", {}, out / "study.json");
     log.log().info("figures in {}", (out / "figures").string());
   }
   return 0;

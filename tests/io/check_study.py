@@ -16,7 +16,8 @@
                                         variant of examples/gap-study.toml): a run per case,
                                         value and seed with that value in its config, the
                                         power laws per value, mu_eff at t_end against the
-                                        values, --only of one case's value, --check
+                                        values and its figure, --only of one case's
+                                        value, --check
 Needs h5py (python3-h5py).
 """
 import json
@@ -389,8 +390,10 @@ def check_vary(exe, study_file):
         p, _ = study(exe, study_file, "--quick", "--check", "--out", a)
         assert all(": start; " in l for l in p.stdout.splitlines()[1:]), p.stdout
         assert not os.path.exists(a)
-        p, _ = study(exe, study_file, "--quick", "--out", a, "--threads", "2", "--no-figures")
+        p, _ = study(exe, study_file, "--quick", "--out", a, "--threads", "2")
         assert f"x {len(vary['values'])} values of {vary['key']} x" in p.stderr, p.stderr
+        for fig in ("mu_eff_against.png", "mu_eff_against.svg", "t1.png"):
+            assert os.path.getsize(os.path.join(a, "figures", fig)) > 0, fig
         j = load(os.path.join(a, "study.json"))
         assert [r["name"] for r in j["runs"]] == names, [r["name"] for r in j["runs"]]
         assert [c["name"] for c in j["cases"]] == groups
