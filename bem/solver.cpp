@@ -316,6 +316,17 @@ SolveResult Solver::solve(std::span<const double> warm_start) {
   return r;
 }
 
+void Solver::apply(std::span<const double> x, std::span<double> y) {
+  auto& m = *impl_;
+  if (x.size() != m.mesh.size() || y.size() != m.mesh.size())
+    throw std::invalid_argument("Solver::apply: " + std::to_string(x.size()) + " and " +
+                                std::to_string(y.size()) + " values for " +
+                                std::to_string(m.mesh.size()) + " unknowns");
+  m.scheduler->execute([&] { m.matvec(x, y); });
+}
+
+std::vector<double> Solver::right_hand_side() const { return impl_->rhs(); }
+
 double gmres_tolerance(const SolverOptions& options, std::size_t particles) {
   // GMRES's residual is relative to the whole right-hand side, while the force on one
   // particle answers to the residual on that particle, which can hold all of it: the

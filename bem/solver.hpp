@@ -173,6 +173,13 @@ class Solver {
   /// The densities after solve(), as a field that outlives this discretization.
   DensityField density_field() const;
 
+  /// The discretized system A x = b that solve() hands to GMRES (SPEC §2.2, with each
+  /// particle's mean completion), in the order of densities(): for iterations of one's own
+  /// and for probes of its spectrum (perf/recycle_probe.cpp). apply() runs the FMM at full
+  /// accuracy.
+  void apply(std::span<const double> x, std::span<double> y);
+  std::vector<double> right_hand_side() const;
+
   /// phi and H = -grad phi at arbitrary points (inside particles too), after solve().
   struct Field {
     std::vector<double> potential;

@@ -19,3 +19,7 @@ target_link_libraries(jacobian_probe PRIVATE mrfluid::mrfluid CLI11::CLI11
 
 add_executable(local_force_probe local_force_probe.cpp)
 target_link_libraries(local_force_probe PRIVATE mrfluid::mrfluid CLI11::CLI11 mrfluid_settings)
+
+add_executable(recycle_probe recycle_probe.cpp)
+target_link_libraries(recycle_probe PRIVATE mrfluid::mrfluid CLI11::CLI11 Eigen3::Eigen
+                      mrfluid_settings)

@@ -287,3 +287,28 @@ TEST_CASE("1 and 2 threads give the same solve, bitwise") {
           (a.forces[k][i] != b.forces[k][i]) + (a.forces_stress[k][i] != b.forces_stress[k][i]);
   CHECK(differ == 0);
 }
+
+TEST_CASE("apply and right_hand_side are the system solve() solves: A x = b to its residual") {
+  const Problem p{.domain = Domain::box,
+                  .Lx = 16,
+                  .Ly = 10,
+                  .H0 = 1,
+                  .particles = {{.x = 5, .y = 5, .radius = 1, .mu_r = 2000},
+                                {.x = 7.1, .y = 5.3, .radius = 1, .mu_r = 2000},
+                                {.x = 11, .y = 4, .radius = 1.5, .mu_r = 50}}};
+  Solver s(p, {.accuracy = 1e-8, .threads = 2});
+  const auto r = s.solve();
+  const std::vector<double> b = s.right_hand_side();
+  const std::span<const double> x = s.densities();
+  REQUIRE(b.size() == x.size());
+  std::vector<double> ax(x.size());
+  s.apply(x, ax);
+  double residual = 0, scale = 0;
+  for (std::size_t t = 0; t < b.size(); ++t)
+    residual += (b[t] - ax[t]) * (b[t] - ax[t]), scale += b[t] * b[t];
+  CHECK(std::sqrt(residual / scale) == doctest::Approx(r.residual).epsilon(1e-3));
+  CHECK(std::sqrt(residual / scale) < 1e-8);
+  // A vector of another length is refused with its sizes named.
+  std::vector<double> short_y(3);
+  CHECK_THROWS_WITH_AS(s.apply(x, short_y), doctest::Contains("unknowns"), std::invalid_argument);
+}
