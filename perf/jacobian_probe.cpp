@@ -13,6 +13,8 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdint>
+#include <fstream>
 #include <iostream>
 #include <mrfluid/bem/solver.hpp>
 #include <mrfluid/dynamics/forces.hpp>
@@ -53,7 +55,7 @@ struct Velocity {
 int main(int argc, char** argv) {
   mrf::engine::keep_freed_memory();  // engine/memory.hpp
   CLI::App app{"mrfluid: the local Jacobian of the particle dynamics at one state"};
-  std::string checkpoint, positions;
+  std::string checkpoint, positions, dump;
   double accuracy = 1e-3, delta = 1e-2, range = 0.5, gap_min = 0.04, tolerance = 0.003, step = 0;
   int threads = 1;
   app.add_option("--checkpoint", checkpoint, "a run's checkpoint.h5 (reduced units)");
@@ -67,6 +69,7 @@ int main(int argc, char** argv) {
   app.add_option("--threads", threads, "worker threads");
   app.add_option("--step", step,
                  "project on the contacts of a step this long (tau), speculative ones included");
+  app.add_option("--dump", dump, "write the local Jacobian and the contacts' normals here");
   CLI11_PARSE(app, argc, argv);
 
   const auto state = mrf::perf::read_probe_state(checkpoint, positions, gap_min, tolerance);
@@ -181,6 +184,21 @@ int main(int argc, char** argv) {
         Jt(Eigen::Index(2 * k + a), Eigen::Index(2 * k + b)) += c * P[a][b];
         Jt(Eigen::Index(2 * k + a), Eigen::Index(2 * l + b)) -= c * P[a][b];
       }
+  }
+
+  // --dump: the contact-corrected local Jacobian and the contacts' normals, for comparing
+  // states offline (how long a Jacobian stays good for a linearly implicit step):
+  // int64 n = 2M, int64 rows, then Jt (n x n), C^T (n x rows) and J without the contacts'
+  // turning term (n x n), column-major doubles.
+  if (!dump.empty()) {
+    std::ofstream out(dump, std::ios::binary);
+    const std::int64_t n = Jt.rows(), r = std::int64_t(rows);
+    out.write(reinterpret_cast<const char*>(&n), sizeof n);
+    out.write(reinterpret_cast<const char*>(&r), sizeof r);
+    out.write(reinterpret_cast<const char*>(Jt.data()), std::streamsize(sizeof(double) * n * n));
+    out.write(reinterpret_cast<const char*>(Ct.data()), std::streamsize(sizeof(double) * n * r));
+    out.write(reinterpret_cast<const char*>(J.data()), std::streamsize(sizeof(double) * n * n));
+    if (!out) throw std::runtime_error(dump + ": cannot write the Jacobian");
   }
 
   // The softest mode's participation (Sum |m_k|^2)^2 / Sum |m_k|^4 over particles.
