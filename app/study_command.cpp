@@ -321,15 +321,16 @@ void check_study_directory(const fs::path& out, const std::vector<std::unique_pt
 // a name that is none of these.
 void select_runs(std::vector<std::unique_ptr<StudyRun>>& runs,
                  const std::vector<std::string>& only) {
+  const auto matches = [](const StudyRun& r, const std::string& name) {
+    return r.name == name || r.stem == name || r.group == name;
+  };
   const auto named = [&](const StudyRun& r) {
-    return std::any_of(only.begin(), only.end(), [&](const std::string& name) {
-      return r.name == name || r.stem == name || r.group == name;
-    });
+    return std::any_of(only.begin(), only.end(),
+                       [&](const std::string& name) { return matches(r, name); });
   };
   for (const std::string& name : only) {
-    const bool known = std::any_of(runs.begin(), runs.end(), [&](const auto& r) {
-      return r->name == name || r->stem == name || r->group == name;
-    });
+    const bool known =
+        std::any_of(runs.begin(), runs.end(), [&](const auto& r) { return matches(*r, name); });
     if (!known) {
       std::string names;
       for (const auto& r : runs) names += (names.empty() ? "" : ", ") + r->name;
@@ -341,15 +342,19 @@ void select_runs(std::vector<std::unique_ptr<StudyRun>>& runs,
     if (!named(*r) && r->action != StudyRun::Action::skip) r->action = StudyRun::Action::hold;
 }
 
+// "5 cases x 3 values of dynamics.gap_min x 1 seeds": the study's runs, for the log and --check.
+std::string plan_shape(const io::StudyPlan& plan) {
+  std::string shape = std::to_string(plan.cases.size()) + " cases x ";
+  if (!plan.vary_key.empty())
+    shape += std::to_string(plan.variants.size()) + " values of " + plan.vary_key + " x ";
+  return shape + std::to_string(plan.seeds.size()) + " seeds";
+}
+
 // --check: what the study would run, and with --out what it would do with each directory.
 void print_plan(const io::StudyPlan& plan, const std::vector<std::unique_ptr<StudyRun>>& runs,
                 bool directories) {
   std::cout << "ok: " << plan.source << (plan.quick ? " --quick" : "") << ": " << runs.size()
-            << " runs (" << plan.cases.size() << " cases x "
-            << (plan.vary_key.empty()
-                    ? std::string()
-                    : std::to_string(plan.variants.size()) + " values of " + plan.vary_key + " x ")
-            << plan.seeds.size() << " seeds)\n";
+            << " runs (" << plan_shape(plan) << ")\n";
   for (const auto& r : runs) {
     std::cout << "  " << r->name << ": ";
     if (r->action == StudyRun::Action::hold) {
@@ -428,12 +433,9 @@ int run_study(const StudyArgs& args) {
     skipped += r->action == StudyRun::Action::skip;
     held += r->action == StudyRun::Action::hold;
   }
-  log.log().info("mrfluid {} study {}{}: {} cases x {}{} seeds, {} to run, {} finished already{}",
-                 MRFLUID_VERSION, plan.source, plan.quick ? " --quick" : "", plan.cases.size(),
-                 plan.vary_key.empty()
-                     ? std::string()
-                     : std::to_string(plan.variants.size()) + " values of " + plan.vary_key + " x ",
-                 plan.seeds.size(), runs.size() - skipped - held, skipped,
+  log.log().info("mrfluid {} study {}{}: {}, {} to run, {} finished already{}", MRFLUID_VERSION,
+                 plan.source, plan.quick ? " --quick" : "", plan_shape(plan),
+                 runs.size() - skipped - held, skipped,
                  held ? ", " + std::to_string(held) + " held back (--only)" : std::string());
   const Clock::time_point start = Clock::now();
   run_all(runs, args.threads, log);
@@ -515,9 +517,8 @@ Command add_study_command(CLI::App& app) {
   CLI::App* study = app.add_subcommand(
       "study",
       "Run every case x seed (x value of its [vary] key) of a study file at the same time on "
-      "one scheduler (or continue them), then fit mu_eff(t) and E(t), the spread over seeds and t1 "
-      "against the area "
-      "fraction, writing study.json, study.md and figures/ into --out DIR");
+      "one scheduler (or continue them), then fit mu_eff(t) and E(t), the spread over seeds and "
+      "t1 against the area fraction, writing study.json, study.md and figures/ into --out DIR");
   study->add_option("study", args->file, "study file (TOML; docs/config.md, \"Study files\")")
       ->required();
   study->add_option("--out,-o", args->out,
