@@ -17,6 +17,10 @@ add_executable(jacobian_probe jacobian_probe.cpp)
 target_link_libraries(jacobian_probe PRIVATE mrfluid::mrfluid CLI11::CLI11
                       nlohmann_json::nlohmann_json Eigen3::Eigen mrfluid_settings)
 
+add_executable(w_step_probe w_step_probe.cpp)
+target_link_libraries(w_step_probe PRIVATE mrfluid::mrfluid CLI11::CLI11
+                      nlohmann_json::nlohmann_json Eigen3::Eigen mrfluid_settings)
+
 add_executable(local_force_probe local_force_probe.cpp)
 target_link_libraries(local_force_probe PRIVATE mrfluid::mrfluid CLI11::CLI11 mrfluid_settings)
 

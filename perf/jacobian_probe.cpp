@@ -22,35 +22,11 @@
 #include <nlohmann/json.hpp>
 #include <random>
 
+#include "contact_linearisation.hpp"
 #include "probe_state.hpp"
-
-namespace {
+#include "probe_velocity.hpp"
 
 using mrf::bem::Vec2;
-
-struct Velocity {
-  const mrf::bem::SolverOptions& solver;
-  const mrf::dynamics::Repulsion& rep;
-  const mrf::dynamics::Contacts& contacts;
-  const mrf::bem::DensityField* warm = nullptr;
-  long solves = 0;
-
-  // F_mag + F_rep, projected on the contacts of the base state (fixed, as within a step)
-  // or not.
-  std::vector<Vec2> operator()(const mrf::bem::Problem& p, bool project,
-                               mrf::bem::DensityField* field = nullptr) {
-    mrf::bem::Solver s(p, solver);
-    const auto r = warm ? s.solve(*warm) : s.solve();
-    ++solves;
-    std::vector<Vec2> v = r.forces;
-    mrf::dynamics::add_repulsion(p, rep, v);
-    if (project) mrf::dynamics::project_velocities(p, contacts, v);
-    if (field) *field = s.density_field();
-    return v;
-  }
-};
-
-}  // namespace
 
 int main(int argc, char** argv) {
   mrf::engine::keep_freed_memory();  // engine/memory.hpp
@@ -86,7 +62,7 @@ int main(int argc, char** argv) {
   // The stepper's contacts for a step of length `step` (speculative ones included), or the
   // touching ones only (step = 0).
   mrf::dynamics::Contacts contacts = mrf::dynamics::find_contacts(p, gap_min, contact, 0, {});
-  Velocity f{so, rep, contacts};
+  mrf::perf::ProbeVelocity f{so, rep, &contacts};
   if (step > 0) contacts = mrf::dynamics::step_contacts(p, gap_min, contact, step, f(p, false));
   mrf::bem::DensityField base;
   const std::vector<Vec2> f0 = f(p, true, &base);
@@ -141,50 +117,19 @@ int main(int argc, char** argv) {
   // The projected dynamics moves in their null space Z; its linearisation there is
   // Z^T J Z (the constraint forces' turning with the bonds left out).
   const std::size_t rows = contacts.pairs.size() + contacts.walls.size();
-  Eigen::MatrixXd Ct =
-      Eigen::MatrixXd::Zero(Eigen::Index(2 * M), Eigen::Index(std::max<std::size_t>(rows, 1)));
-  {
-    Eigen::Index r = 0;
-    for (const auto& [k, l] : contacts.pairs) {
-      const double dx = p.particles[l].x - p.particles[k].x,
-                   dy = p.particles[l].y - p.particles[k].y;
-      const double d = std::hypot(dx, dy);
-      Ct(Eigen::Index(2 * k), r) = -dx / d, Ct(Eigen::Index(2 * k + 1), r) = -dy / d;
-      Ct(Eigen::Index(2 * l), r) = dx / d, Ct(Eigen::Index(2 * l + 1), r) = dy / d;
-      ++r;
-    }
-    for (const auto& [k, w] : contacts.walls) {
-      Ct(Eigen::Index(2 * k + (w < 2 ? 0 : 1)), r) = (w % 2 == 0) ? -1.0 : 1.0;
-      ++r;
-    }
-  }
+  const Eigen::MatrixXd Ct = mrf::perf::contact_normals(p, contacts);
   Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(Ct);
   const Eigen::Index rank = rows ? qr.rank() : 0;
   const Eigen::MatrixXd Q = qr.householderQ();
   const Eigen::MatrixXd Z = Q.rightCols(Eigen::Index(2 * M) - rank);
   // The contact forces lambda of the projection, f0 = u0 + C^T lambda (unit mobility), and
-  // their turning with the bonds: a pair's lambda n on l and -lambda n on k, with
-  // dn = (I - n n^T)(d_l - d_k) / |x_l - x_k|. Without this term a central attraction
-  // would look like a tangential stiffness F / d that rolling does not feel.
+  // their turning with the bonds (contact_linearisation.hpp).
   Eigen::VectorXd df(Eigen::Index(2 * M));
   for (std::size_t k = 0; k < M; ++k)
     for (int a = 0; a < 2; ++a) df[Eigen::Index(2 * k + a)] = f0[k][a] - u0[k][a];
   const Eigen::VectorXd lambda_c = rows ? Eigen::VectorXd(qr.solve(df)) : Eigen::VectorXd();
   Eigen::MatrixXd Jt = J;
-  for (std::size_t r = 0; r < contacts.pairs.size(); ++r) {
-    const auto [k, l] = contacts.pairs[r];
-    const double dx = p.particles[l].x - p.particles[k].x, dy = p.particles[l].y - p.particles[k].y;
-    const double d = std::hypot(dx, dy), nx = dx / d, ny = dy / d;
-    const double P[2][2] = {{1 - nx * nx, -nx * ny}, {-nx * ny, 1 - ny * ny}};
-    const double c = lambda_c[Eigen::Index(r)] / d;
-    for (int a = 0; a < 2; ++a)
-      for (int b = 0; b < 2; ++b) {
-        Jt(Eigen::Index(2 * l + a), Eigen::Index(2 * l + b)) += c * P[a][b];
-        Jt(Eigen::Index(2 * l + a), Eigen::Index(2 * k + b)) -= c * P[a][b];
-        Jt(Eigen::Index(2 * k + a), Eigen::Index(2 * k + b)) += c * P[a][b];
-        Jt(Eigen::Index(2 * k + a), Eigen::Index(2 * l + b)) -= c * P[a][b];
-      }
-  }
+  if (rows) mrf::perf::add_contact_turning(p, contacts, lambda_c, Jt);
 
   // --dump: the contact-corrected local Jacobian and the contacts' normals, for comparing
   // states offline (how long a Jacobian stays good for a linearly implicit step):

@@ -1,8 +1,9 @@
 #pragma once
-// The state a probe (jacobian_probe, local_force_probe) works on: a run's checkpoint,
-// which carries its case (the box, the particles' radius and permeability, gap_min, the
-// tolerance and the repulsion, reduced units), or a file of centres taken in the seed's
-// box (158 x 66.67 R) at mu_r 2000 with the given gap_min and tolerance.
+// The state a probe (jacobian_probe, local_force_probe, w_step_probe) works on: a run's
+// checkpoint, which carries its case (the box, the particles' radius and permeability,
+// gap_min, the tolerance and the repulsion, reduced units); or a state of dynamics_bench
+// --save-state, or a file of centres, both taken in the seed's box (158 x 66.67 R) at
+// mu_r 2000 with the given gap_min and tolerance.
 #include <mrfluid/bem/problem.hpp>
 #include <mrfluid/dynamics/forces.hpp>
 #include <mrfluid/io/checkpoint.hpp>
@@ -27,8 +28,8 @@ inline ProbeState read_probe_state(const std::string& checkpoint, const std::str
                .tolerance = tolerance,
                .repulsion = {},
                .checkpoint = {}};
-  if (!checkpoint.empty()) {
-    s.checkpoint = io::read_checkpoint(checkpoint);
+  if (!checkpoint.empty()) s.checkpoint = io::read_checkpoint(checkpoint);
+  if (!checkpoint.empty() && !s.checkpoint.config.empty()) {
     const auto c = io::parse_case(s.checkpoint.config, checkpoint, {}, io::Purpose::run);
     s.problem = c.problem;
     s.gap_min = c.dynamics.gap_min, s.tolerance = c.dynamics.tolerance;
@@ -39,6 +40,10 @@ inline ProbeState read_probe_state(const std::string& checkpoint, const std::str
                                   ": the checkpoint's case places another number of particles");
     for (std::size_t k = 0; k < particles.size(); ++k)
       particles[k].x = s.checkpoint.positions[k][0], particles[k].y = s.checkpoint.positions[k][1];
+  } else if (!checkpoint.empty()) {
+    // A state dynamics_bench --save-state wrote: no case of its own, the seed's box.
+    for (const auto& c : s.checkpoint.positions)
+      s.problem.particles.push_back({.x = c[0], .y = c[1], .radius = 1, .mu_r = 2000});
   } else {
     for (const auto& c : io::read_positions(positions))
       s.problem.particles.push_back({.x = c[0], .y = c[1], .radius = 1, .mu_r = 2000});
