@@ -13,7 +13,8 @@
 // the projection's multipliers (perf/RESULTS.md: a stale T gets stiff modes' signs wrong).
 // Motion across those contacts is left explicit (A = 0 there, Heun's step). The step ends
 // with the engine's position projection onto gap_min. `--explicit` takes A = 0 everywhere
-// for comparison.
+// for comparison; `--exact` the projected velocity's own Jacobian in Z, one solve per
+// direction; `--krylov` solves the stages with products from solves (perf/RESULTS.md).
 //
 //   build/bin/w_step_probe --checkpoint L72.h5 --jacobian J_L72.bin --accuracy 1e-4
 //       --reference R72.2.h5 --substeps 1,2,4
@@ -85,10 +86,10 @@ int main(int argc, char** argv) {
   mrf::engine::keep_freed_memory();  // engine/memory.hpp
   CLI::App app{"mrfluid: Rosenbrock-W steps with a local Jacobian against a reference"};
   std::string checkpoint, jacobian, reference, end_positions;
-  double accuracy = 1e-4, cap = 0.009, contact_tolerance = 0;
+  double accuracy = 1e-4, cap = 0.009, contact_tolerance = 0, krylov = 0;
   std::vector<int> substeps{1};
   int threads = 1;
-  bool explicit_only = false, stable_part = false, check = false;
+  bool explicit_only = false, stable_part = false, check = false, exact = false;
   app.add_option("--checkpoint", checkpoint, "the state the steps start from")->required();
   app.add_option("--jacobian", jacobian, "jacobian_probe --dump of that state")->required();
   app.add_option("--reference", reference, "a state at the steps' end (its t sets h)")->required();
@@ -99,6 +100,11 @@ int main(int argc, char** argv) {
   app.add_flag("--explicit", explicit_only, "A = 0: Heun's step with the same contacts");
   app.add_flag("--stable-part", stable_part,
                "A without the positive part of its symmetric part (growing modes explicit)");
+  app.add_option("--krylov", krylov,
+                 "solve the stages by GMRES to this relative residual, with products from "
+                 "solves and the W matrix as preconditioner (0: the W matrix alone)");
+  app.add_flag("--exact", exact,
+               "A from one solve per null-space direction at the first step, kept after");
   app.add_flag("--check", check, "finite-difference checks of A's extreme modes (first step)");
   app.add_option("--end-positions", end_positions,
                  "write where the steps end (x,y in R per line; the last --substeps' run)");
@@ -132,6 +138,7 @@ int main(int argc, char** argv) {
     mrf::perf::ProbeVelocity f{so, start.repulsion, &contacts};
     nlohmann::json per_step = nlohmann::json::array();
     bool admissible = true;
+    Eigen::MatrixXd JfZ, Z_exact;  // --exact
     for (int s = 0; s < steps && admissible; ++s) {
       mrf::bem::DensityField field;
       f.warm = nullptr;
@@ -168,14 +175,6 @@ int main(int argc, char** argv) {
       }
       Eigen::MatrixXd Jt = J;
       if (!explicit_only) mrf::perf::add_contact_turning(q, contacts, lambda, Jt);
-      Eigen::MatrixXd A = Z.transpose() * Jt * Z;
-      // The growing modes (attraction of pairs closing in) put a pole of (I - g h A)^-1 at
-      // h lambda = 1/g; a W-method may take any matrix, so --stable-part drops the positive
-      // part of A's symmetric part and treats those modes explicitly.
-      const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(0.5 * (A + A.transpose()));
-      const Eigen::VectorXd& mu = eig.eigenvalues();
-      long growing = 0;
-      for (Index i = 0; i < mu.size(); ++i) growing += mu[i] > 0;
       const Eigen::VectorXd x0 = centres(q);
       auto moved = [&](const Eigen::VectorXd& x) {
         mrf::bem::Problem r = q;
@@ -183,6 +182,31 @@ int main(int argc, char** argv) {
           r.particles[k].x = x[Index(2 * k)], r.particles[k].y = x[Index(2 * k + 1)];
         return r;
       };
+      Eigen::MatrixXd A = Z.transpose() * Jt * Z;
+      // --exact: the projected velocity's own Jacobian along Z's columns, J_f Z, from
+      // finite differences, one solve each (the turning of the normals included): what a
+      // matrix-free (Rosenbrock-Krylov) step would see, to tell the local J's share of the
+      // error from the method's. Taken at the first step and kept, as a W-method would:
+      // a later step's null space Z' sees Z'^T (J_f Z)(Z^T Z'), its part outside Z's span
+      // explicit.
+      if (exact) {
+        if (s == 0) {
+          JfZ.resize(n, Z.cols());
+          for (Index i = 0; i < Z.cols(); ++i) {
+            const double delta = 0.003 / Z.col(i).cwiseAbs().maxCoeff();
+            JfZ.col(i) = (flat(f(moved(x0 + delta * Z.col(i)), true)) - f0) / delta;
+          }
+          Z_exact = Z;
+        }
+        A = Z.transpose() * JfZ * (Z_exact.transpose() * Z);
+      }
+      // The growing modes (attraction of pairs closing in) put a pole of (I - g h A)^-1 at
+      // h lambda = 1/g; a W-method may take any matrix, so --stable-part drops the positive
+      // part of A's symmetric part and treats those modes explicitly.
+      const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(0.5 * (A + A.transpose()));
+      const Eigen::VectorXd& mu = eig.eigenvalues();
+      long growing = 0;
+      for (Index i = 0; i < mu.size(); ++i) growing += mu[i] > 0;
       // --check: the extreme modes' Rayleigh quotients, the local J's and the turning
       // term's share, against a finite difference of the projected velocity (one solve
       // each), and how many particles carry them.
@@ -208,9 +232,48 @@ int main(int argc, char** argv) {
         A -= eig.eigenvectors() * mu.cwiseMax(0).asDiagonal() * eig.eigenvectors().transpose();
       const Eigen::PartialPivLU<Eigen::MatrixXd> lu(Eigen::MatrixXd::Identity(A.rows(), A.cols()) -
                                                     gamma * h * A);
+      // --krylov TOL: the stages' systems (I - g h A_f) y = b with A_f the projected
+      // velocity's own Jacobian in Z, by right-preconditioned GMRES whose products are
+      // finite differences (one solve each), preconditioned by the W matrix above: a
+      // Rosenbrock-Krylov step. Restarted never; at most 40 products a stage.
+      std::vector<int> krylov_iterations;
+      std::vector<double> krylov_residuals;
+      auto krylov_solve = [&](const Eigen::VectorXd& b) -> Eigen::VectorXd {
+        const double beta = b.norm();
+        if (beta == 0) return b;
+        const int kmax = 40;
+        std::vector<Eigen::VectorXd> V{b / beta};
+        Eigen::MatrixXd H = Eigen::MatrixXd::Zero(kmax + 1, kmax);
+        Eigen::VectorXd c;
+        double residual = 1;
+        int j = 0;
+        for (; j < kmax; ++j) {
+          const Eigen::VectorXd p = lu.solve(V[std::size_t(j)]), d = Z * p;
+          const double delta = 0.003 / d.cwiseAbs().maxCoeff();
+          Eigen::VectorXd w =
+              p - gamma * h * (Z.transpose() * (flat(f(moved(x0 + delta * d), true)) - f0) / delta);
+          for (int i = 0; i <= j; ++i) {
+            H(i, j) = V[std::size_t(i)].dot(w);
+            w -= H(i, j) * V[std::size_t(i)];
+          }
+          H(j + 1, j) = w.norm();
+          Eigen::VectorXd e1 = Eigen::VectorXd::Zero(j + 2);
+          e1[0] = beta;
+          const Eigen::MatrixXd Hj = H.topLeftCorner(j + 2, j + 1);
+          c = Hj.colPivHouseholderQr().solve(e1);
+          residual = (e1 - Hj * c).norm() / beta;
+          if (residual < krylov || H(j + 1, j) == 0) break;
+          V.push_back(w / H(j + 1, j));
+        }
+        krylov_iterations.push_back(std::min(j + 1, kmax));
+        krylov_residuals.push_back(residual);
+        Eigen::VectorXd u = Eigen::VectorXd::Zero(b.size());
+        for (Index i = 0; i < c.size(); ++i) u += c[i] * V[std::size_t(i)];
+        return lu.solve(u);
+      };
       auto apply = [&](const Eigen::VectorXd& r) -> Eigen::VectorXd {
         const Eigen::VectorXd zr = Z.transpose() * r;
-        return r + Z * (lu.solve(zr) - zr);
+        return r + Z * ((krylov > 0 ? krylov_solve(zr) : Eigen::VectorXd(lu.solve(zr))) - zr);
       };
 
       const Eigen::VectorXd k1 = apply(f0);
@@ -233,6 +296,8 @@ int main(int argc, char** argv) {
                           {"most_positive", mu.size() ? mu[mu.size() - 1] : 0.0},
                           {"growing", growing},
                           {"checks", checks},
+                          {"krylov_iterations", krylov_iterations},
+                          {"krylov_residuals", krylov_residuals},
                           {"estimate", particle_norms(0.5 * h * (k1 + k2), cap)},
                           {"position_projection", push},
                           {"min_gap", mrf::dynamics::min_gap(q)}});
