@@ -85,7 +85,7 @@ nlohmann::json particle_norms(const Eigen::VectorXd& d, double cap) {
 int main(int argc, char** argv) {
   mrf::engine::keep_freed_memory();  // engine/memory.hpp
   CLI::App app{"mrfluid: Rosenbrock-W steps with a local Jacobian against a reference"};
-  std::string checkpoint, jacobian, reference, end_positions;
+  std::string checkpoint, jacobian, reference, end_positions, exact_save, exact_load;
   double accuracy = 1e-4, cap = 0.009, contact_tolerance = 0, krylov = 0;
   std::vector<int> substeps{1};
   int threads = 1;
@@ -105,6 +105,9 @@ int main(int argc, char** argv) {
                  "solves and the W matrix as preconditioner (0: the W matrix alone)");
   app.add_flag("--exact", exact,
                "A from one solve per null-space direction at the first step, kept after");
+  app.add_option("--exact-save", exact_save, "write --exact's J_f Z and Z here");
+  app.add_option("--exact-load", exact_load,
+                 "take --exact's J_f Z and Z from here (an earlier state's: a stale true J)");
   app.add_flag("--check", check, "finite-difference checks of A's extreme modes (first step)");
   app.add_option("--end-positions", end_positions,
                  "write where the steps end (x,y in R per line; the last --substeps' run)");
@@ -190,13 +193,32 @@ int main(int argc, char** argv) {
       // a later step's null space Z' sees Z'^T (J_f Z)(Z^T Z'), its part outside Z's span
       // explicit.
       if (exact) {
-        if (s == 0) {
+        if (s == 0 && !exact_load.empty()) {
+          std::ifstream in(exact_load, std::ios::binary);
+          std::int64_t cols = 0;
+          in.read(reinterpret_cast<char*>(&cols), sizeof cols);
+          JfZ.resize(n, Index(cols)), Z_exact.resize(n, Index(cols));
+          in.read(reinterpret_cast<char*>(JfZ.data()),
+                  std::streamsize(sizeof(double) * JfZ.size()));
+          in.read(reinterpret_cast<char*>(Z_exact.data()),
+                  std::streamsize(sizeof(double) * Z_exact.size()));
+          if (!in) throw std::runtime_error(exact_load + ": not a --exact-save of this size");
+        } else if (s == 0) {
           JfZ.resize(n, Z.cols());
           for (Index i = 0; i < Z.cols(); ++i) {
             const double delta = 0.003 / Z.col(i).cwiseAbs().maxCoeff();
             JfZ.col(i) = (flat(f(moved(x0 + delta * Z.col(i)), true)) - f0) / delta;
           }
           Z_exact = Z;
+          if (!exact_save.empty()) {
+            std::ofstream out(exact_save, std::ios::binary);
+            const std::int64_t cols = Z.cols();
+            out.write(reinterpret_cast<const char*>(&cols), sizeof cols);
+            out.write(reinterpret_cast<const char*>(JfZ.data()),
+                      std::streamsize(sizeof(double) * JfZ.size()));
+            out.write(reinterpret_cast<const char*>(Z.data()),
+                      std::streamsize(sizeof(double) * Z.size()));
+          }
         }
         A = Z.transpose() * JfZ * (Z_exact.transpose() * Z);
       }
