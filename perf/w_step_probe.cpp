@@ -84,7 +84,7 @@ nlohmann::json particle_norms(const Eigen::VectorXd& d, double cap) {
 
 int main(int argc, char** argv) {
   mrf::engine::keep_freed_memory();  // engine/memory.hpp
-  CLI::App app{"mrfluid: Rosenbrock-W steps with a local Jacobian against a reference"};
+  CLI::App app{"mrfluid: Rosenbrock-W (ROS2) steps against a reference state"};
   std::string checkpoint, jacobian, reference, end_positions, exact_save, exact_load;
   double accuracy = 1e-4, cap = 0.009, contact_tolerance = 0, krylov = 0;
   std::vector<int> substeps{1};
