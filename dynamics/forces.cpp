@@ -78,7 +78,8 @@ double min_gap(const bem::Problem& p) {
   return g;
 }
 
-double contact_gap(double gap_min, double tolerance) {
+double contact_gap(double gap_min, double tolerance, double margin) {
+  if (margin > 0) return gap_min + margin;
   return gap_min + std::max(1e-9, std::min(0.1 * tolerance, 0.1 * gap_min));
 }
 

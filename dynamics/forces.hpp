@@ -39,7 +39,8 @@ struct Contacts {
 /// velocity projection: a step can land a little above gap_min, and such a pair must not
 /// close in further. The margin follows the step tolerance but stays below a tenth of
 /// gap_min, so that a loose tolerance (a fixed-step run) does not freeze pairs far apart.
-double contact_gap(double gap_min, double tolerance);
+/// A margin > 0 is taken as it is (DynamicsOptions::contact_margin).
+double contact_gap(double gap_min, double tolerance, double margin = 0);
 
 /// Contacts for a step of length h from p: pairs (and walls) closer than `contact` may
 /// not approach; those that their speeds `v` could bring together within the step may

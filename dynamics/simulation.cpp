@@ -106,7 +106,7 @@ struct Simulation::Impl {
   mutable Work work;
   std::function<void(const AttemptReport&)> attempt_hook;
 
-  double contact() const { return contact_gap(opt.gap_min, opt.tolerance); }
+  double contact() const { return contact_gap(opt.gap_min, opt.tolerance, opt.contact_margin); }
 
   // The contacts of the step's start hold for all its stages, so that the right-hand
   // side is smooth within a step (contacts switching between stages would make the

@@ -63,6 +63,12 @@ struct DynamicsOptions {
   /// observables read, keeps the solver's accuracy. Not RKC2's stages: each starts the
   /// next, and looser ones doubled a late window's iterations (docs/dynamics.md).
   double stage_accuracy = 0;
+  /// Pairs (and particles and walls) closer than gap_min + contact_margin count as touching
+  /// and may not close in (docs/dynamics.md, "The hard-sphere rule"); 0: a tenth of the
+  /// tolerance, at most a tenth of gap_min (contact_gap in forces.hpp). Set it to hold the
+  /// contacts fixed while the tolerance varies: with the default, a pressed cluster's
+  /// trajectory changes with the tolerance through the margin itself.
+  double contact_margin = 0;
   double dt_max = 1.0;     ///< largest step, tau
   double dt_initial = 0;   ///< first step; 0: from the initial speeds
   double repulsion_A = 1;  ///< SPEC §4.1, force unit mu0 H0^2 R

@@ -123,6 +123,7 @@ dynamics::DynamicsOptions build_dynamics_options(const CaseTable& t, const Scale
   o.t_end = t.has("dynamics.t_end") ? s.reduced(t, "dynamics.t_end") : 0;
   o.gap_min = s.reduced(t, "dynamics.gap_min");
   o.tolerance = s.reduced(t, "dynamics.tolerance");
+  o.contact_margin = t.has("dynamics.contact_margin") ? s.reduced(t, "dynamics.contact_margin") : 0;
   o.dt_max = s.reduced(t, "dynamics.dt_max");
   const std::string integrator = t.text("dynamics.integrator");
   o.integrator = integrator == "rkc2"               ? dynamics::Integrator::rkc2

@@ -188,6 +188,14 @@ const KeySpec kSchema[] = {
                 "while stiff chains hold its steps at their stability limit; "
                 "\"bogacki-shampine\" or \"rkc2\" throughout (docs/dynamics.md)",
      .choices = kIntegrators},
+    {.path = "dynamics.contact_margin",
+     .type = number,
+     .dimension = Dimension::length,
+     .range = Range::below_radius,
+     .meaning = "pairs (and particles and walls) closer than gap_min + contact_margin count as "
+                "touching and may not close in; absent: a tenth of dynamics.tolerance, at most a "
+                "tenth of gap_min. Fix it to compare runs at different tolerances with the same "
+                "contacts (docs/dynamics.md)"},
     {.path = "dynamics.dt_max",
      .type = number,
      .dimension = Dimension::time,

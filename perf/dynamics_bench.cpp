@@ -22,7 +22,8 @@ int main(int argc, char** argv) {
   CLI::App app{"mrfluid dynamics benchmark"};
   int count = 341, threads = 1;
   long max_steps = 1000000;
-  double t_end = 0.5, accuracy = 1e-3, tolerance = 1e-2, error_cap = 3, stage_accuracy = 0;
+  double t_end = 0.5, accuracy = 1e-3, tolerance = 1e-2, error_cap = 3, stage_accuracy = 0,
+         contact_margin = 0;
   unsigned long seed = 1;
   bool trace = false;
   int cluster_size = 8;
@@ -45,6 +46,8 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"max", "rms"}));
   app.add_option("--error-cap", error_cap,
                  "with --error-norm rms: no particle's error above this times the tolerance");
+  app.add_option("--contact-margin", contact_margin,
+                 "dynamics.contact_margin, R (0: a tenth of the tolerance, at most of gap_min)");
   app.add_option("--stage-accuracy", stage_accuracy,
                  "force accuracy of Bogacki-Shampine's inner stages (0: --accuracy)");
   app.add_option("--seed", seed, "placement seed");
@@ -109,6 +112,7 @@ int main(int argc, char** argv) {
        .tolerance = tolerance,
        .error_cap = error_cap,
        .stage_accuracy = stage_accuracy,
+       .contact_margin = contact_margin,
        .max_steps = max_steps});
   if (!restore_state.empty()) {
     const auto c = mrf::io::read_checkpoint(restore_state);
@@ -215,6 +219,7 @@ int main(int argc, char** argv) {
       {"error_norm", error_norm},
       {"error_cap", error_cap},
       {"stage_accuracy", stage_accuracy},
+      {"contact_margin", contact_margin},
       {"cluster_gap", cluster_gap},
       {"resolution", resolution},
       {"cluster_size", cluster_size},

@@ -59,6 +59,28 @@ TEST_CASE("two particles along the field close in and stop at gap_min; across th
   CHECK(pair_gap(across.problem()) > 0.6 + 0.05);
 }
 
+TEST_CASE("contact_margin: a pair within gap_min + margin is held where it is") {
+  // The default margin is a tenth of the tolerance (at most of gap_min); a margin that is
+  // set replaces it, whatever the tolerance.
+  CHECK(dynamics::contact_gap(0.04, 1e-3) == doctest::Approx(0.0401).epsilon(1e-12));
+  CHECK(dynamics::contact_gap(0.04, 1.0) == doctest::Approx(0.044).epsilon(1e-12));
+  CHECK(dynamics::contact_gap(0.04, 1e-3, 0.01) == doctest::Approx(0.05).epsilon(1e-12));
+  CHECK(dynamics::contact_gap(0.04, 1e-5, 0.01) == doctest::Approx(0.05).epsilon(1e-12));
+
+  // Along the field the pair attracts. At 0.045 R it is outside the default margin and
+  // closes to gap_min; with a margin of 0.01 R it counts as touching and stays.
+  DynamicsOptions o{.t_end = 2, .gap_min = 0.04, .tolerance = 1e-3};
+  Simulation free(free_pair(0.045, true), fast, o);
+  free.run();
+  CHECK(pair_gap(free.problem()) == doctest::Approx(0.04).epsilon(1e-3));
+  o.contact_margin = 0.01;
+  Simulation held(free_pair(0.045, true), fast, o);
+  held.run([&](const Simulation& s, const dynamics::Observables&) {
+    CHECK(pair_gap(s.problem()) >= 0.045 * (1 - 1e-9));
+  });
+  CHECK(pair_gap(held.problem()) == doctest::Approx(0.045).epsilon(1e-6));
+}
+
 TEST_CASE("a particle near a wall is held off it") {
   bem::Problem p{.domain = bem::Domain::box,
                  .Lx = 10,

@@ -66,6 +66,7 @@ dt_max = 0.5
 integrator = "bogacki-shampine"
 error_norm = "rms"
 stage_accuracy = 1e-2
+contact_margin = 0.002
 repulsion_A = 2.0
 repulsion_beta = 20.0
 [output]
@@ -77,6 +78,7 @@ every = 10)"));
   CHECK(c.dynamics.integrator == mrf::dynamics::Integrator::bogacki_shampine);
   CHECK(c.dynamics.error_norm == mrf::dynamics::ErrorNorm::rms);
   CHECK(c.dynamics.stage_accuracy == 1e-2);
+  CHECK(c.dynamics.contact_margin == 0.002);
   CHECK(run_case(with("t_end = 2.0", "t_end = 2.0\nintegrator = \"rkc2\"")).dynamics.integrator ==
         mrf::dynamics::Integrator::rkc2);
   CHECK(c.dynamics.repulsion_A == 2.0);
@@ -99,6 +101,7 @@ TEST_CASE("dynamics config: absent keys take the schema's defaults, which are th
   CHECK(c.dynamics.error_norm == d.error_norm);
   CHECK(c.dynamics.error_cap == d.error_cap);
   CHECK(c.dynamics.stage_accuracy == d.stage_accuracy);
+  CHECK(c.dynamics.contact_margin == d.contact_margin);
   CHECK(c.dynamics.repulsion_A == d.repulsion_A);
   CHECK(c.dynamics.repulsion_beta == d.repulsion_beta);
   CHECK(c.dynamics.max_steps == d.max_steps);
@@ -130,6 +133,7 @@ t_end = 0.09
 dt_max = 1e-3
 gap_min = 6e-8
 tolerance = 1.5e-9
+contact_margin = 3e-9
 repulsion_A = 3.3343e-4
 repulsion_beta = 2.0e7
 )");
@@ -141,6 +145,7 @@ repulsion_beta = 2.0e7
   CHECK(c.dynamics.dt_max == doctest::Approx(1e-3 / tau).epsilon(1e-14));
   CHECK(c.dynamics.gap_min == doctest::Approx(0.04).epsilon(1e-14));         // 6e-8 m / R
   CHECK(c.dynamics.tolerance == doctest::Approx(1e-3).epsilon(1e-14));       // 1.5e-9 m / R
+  CHECK(c.dynamics.contact_margin == doctest::Approx(2e-3).epsilon(1e-14));  // 3e-9 m / R
   CHECK(c.dynamics.repulsion_beta == doctest::Approx(30.0).epsilon(1e-14));  // per R
   CHECK(c.dynamics.repulsion_A ==
         doctest::Approx(3.3343e-4 / (mu0 * H0 * H0 * R)).epsilon(1e-14));  // ~1
@@ -174,6 +179,8 @@ TEST_CASE("dynamics config: values out of range name the key") {
       {"t_end = 2.0", "t_end = 2.0\ntolerance = 0.0",
        "dynamics.tolerance = 0.0: expected a number > 0"},
       {"t_end = 2.0", "t_end = 2.0\ndt_max = -1.0", "dynamics.dt_max = -1.0"},
+      {"t_end = 2.0", "t_end = 2.0\ncontact_margin = 0.0",
+       "dynamics.contact_margin = 0.0: expected a number in (0, R)"},
       {"t_end = 2.0", "t_end = 2.0\nintegrator = \"rk4\"",
        "dynamics.integrator = \"rk4\": expected one of \"adaptive\", \"bogacki-shampine\", "
        "\"rkc2\""},
