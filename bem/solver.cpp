@@ -101,6 +101,10 @@ struct Solver::Impl {
         FmmEvaluator::potential_output | (flux ? FmmEvaluator::gradient_output : 0);
     std::fill(want.begin() + std::ptrdiff_t(np), want.end(), wall);
     fmm->outputs_at(want);
+    // Single layers on the particles, double layers on the walls (far_field).
+    std::vector<std::uint8_t> kinds(n, FmmEvaluator::charge_source);
+    std::fill(kinds.begin() + std::ptrdiff_t(np), kinds.end(), FmmEvaluator::dipole_source);
+    fmm->strengths_at(kinds);
   }
 
   // FMM strengths of the densities u (SPEC §2.3): a single layer is a charge
@@ -325,7 +329,9 @@ void Solver::apply(std::span<const double> x, std::span<double> y) {
   m.scheduler->execute([&] { m.matvec(x, y); });
 }
 
-std::vector<double> Solver::right_hand_side() const { return impl_->rhs(); }
+std::vector<double> Solver::right_hand_side() const {
+  return impl_->rhs();
+}
 
 double gmres_tolerance(const SolverOptions& options, std::size_t particles) {
   // GMRES's residual is relative to the whole right-hand side, while the force on one

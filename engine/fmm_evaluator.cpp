@@ -1,6 +1,7 @@
 #include <oneapi/tbb/parallel_for.h>
 
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -18,21 +19,11 @@
 namespace mrf {
 namespace {
 
-// Whether every value of the non-null arrays in [begin, end) is finite: an exponent of
-// all ones is an infinity or a NaN. Integer tests that vectorise, unlike std::isfinite.
-bool all_finite(const double* a, const double* b, const double* c, std::size_t begin,
-                std::size_t end) {
-  constexpr std::uint64_t exponent = 0x7ff0000000000000ULL;
-  std::uint64_t seen = 0;
-  for (const double* x : {a, b, c}) {
-    if (!x) continue;
-    for (std::size_t i = begin; i < end; ++i) {
-      std::uint64_t bits;
-      std::memcpy(&bits, x + i, sizeof bits);
-      seen |= (bits & exponent) == exponent;
-    }
-  }
-  return !seen;
+// A call's per-point array must have one entry per point.
+void check_count(const char* call, std::size_t got, std::size_t want, const char* entries) {
+  if (got != want)
+    throw std::invalid_argument(std::string("fmm: ") + call + " has " + std::to_string(got) + " " +
+                                entries + ", expected " + std::to_string(want));
 }
 
 using fmm::complex;
@@ -88,6 +79,68 @@ struct FmmEvaluator::Plan {
   // Per leaf and evaluation: bit 0 some charge is non-zero, bit 1 some dipole is.
   std::vector<std::uint8_t> leaf_strengths;
   static constexpr std::uint8_t with_charge = 1, with_dipole = 2;
+  // strengths_at(): the tree positions that may carry a charge and a dipole (ascending),
+  // and per leaf which kinds its sources may carry. Empty `declared`: every source both.
+  bool declared = false;
+  std::vector<std::uint8_t> kinds;  // as declared, caller order
+  std::vector<std::int32_t> charge_slots, dipole_slots;
+  std::vector<std::uint8_t> leaf_kinds;
+  // With declared kinds a leaf's near sources as runs of the tree's arrays (p2p_in_place)
+  // are the same in every evaluation that passes the same kinds of strengths (`present`,
+  // 1..3), so they are found once: leaf c's runs of kind k in
+  // ranges[offset[3c + k - 1], offset[3c + k]). Dropped when the declaration or the lists
+  // change.
+  struct LeafRanges {
+    std::vector<std::uint32_t> offset;
+    std::vector<fmm::SourceRange> ranges;
+  };
+  std::array<LeafRanges, 4> leaf_ranges;
+  std::uint8_t present = with_charge | with_dipole;  // this evaluation's kinds of strengths
+  void forget_leaf_ranges() {
+    for (auto& r : leaf_ranges) r = {};
+  }
+  // Calls f(kind, range) for the near source runs of leaf c in order, kind by kind, each
+  // run merging the leaves adjacent in the tree's arrays. `kind_of` gives a source leaf's
+  // kind (0: skipped).
+  template <class KindOf, class F>
+  void near_runs(std::int32_t c, KindOf&& kind_of, F&& f) const {
+    for (std::uint8_t kind = 1; kind < 4; ++kind) {
+      fmm::SourceRange run{0, 0};
+      bool open = false;
+      for (const std::int32_t* s = lists.p2p.begin(c); s != lists.p2p.end(c); ++s) {
+        if (kind_of(*s) != kind) continue;
+        const fmm::Cell& src = tree.cells[*s];
+        if (open && run.end == std::uint32_t(src.src_begin)) {
+          run.end = std::uint32_t(src.src_end);
+          continue;
+        }
+        if (open) f(kind, run);
+        run = {std::uint32_t(src.src_begin), std::uint32_t(src.src_end)}, open = true;
+      }
+      if (open) f(kind, run);
+    }
+  }
+  const LeafRanges& ranges_for(std::uint8_t mask) {
+    LeafRanges& r = leaf_ranges[mask];
+    if (!r.offset.empty()) return r;
+    const std::size_t nc = tree.cells.size();
+    r.offset.assign(3 * nc + 1, 0);
+    auto kind_of = [&](std::int32_t s) { return std::uint8_t(leaf_kinds[s] & mask); };
+    tbb::parallel_for(std::size_t{0}, nc, [&](std::size_t c) {
+      if (!tree.cells[c].is_leaf()) return;
+      near_runs(std::int32_t(c), kind_of,
+                [&](std::uint8_t kind, fmm::SourceRange) { ++r.offset[3 * c + kind]; });
+    });
+    for (std::size_t i = 1; i <= 3 * nc; ++i) r.offset[i] += r.offset[i - 1];
+    r.ranges.resize(r.offset.back());
+    tbb::parallel_for(std::size_t{0}, nc, [&](std::size_t c) {
+      if (!tree.cells[c].is_leaf()) return;
+      std::uint32_t next[4] = {0, r.offset[3 * c], r.offset[3 * c + 1], r.offset[3 * c + 2]};
+      near_runs(std::int32_t(c), kind_of,
+                [&](std::uint8_t kind, fmm::SourceRange run) { r.ranges[next[kind]++] = run; });
+    });
+    return r;
+  }
 
   std::span<complex> mp(std::int32_t c) {
     return {multipole.data() + static_cast<std::size_t>(c) * prm.order,
@@ -171,28 +224,30 @@ struct FmmEvaluator::Plan {
   // ordered along a space-filling curve neighbouring leaves are often adjacent there.
   // Gathering them was 8 % of the 30 % case's dense phase (perf/RESULTS.md).
   void p2p_in_place(std::int32_t c) {
-    thread_local std::vector<fmm::SourceRange> ranges[4];
-    for (auto& r : ranges) r.clear();
-    for (const std::int32_t* s = lists.p2p.begin(c); s != lists.p2p.end(c); ++s) {
-      const std::uint8_t kind = leaf_strengths[*s];
-      if (kind == 0) continue;
-      const fmm::Cell& src = tree.cells[*s];
-      auto& r = ranges[kind];
-      if (!r.empty() && r.back().end == std::uint32_t(src.src_begin))
-        r.back().end = std::uint32_t(src.src_end);
-      else
-        r.push_back({std::uint32_t(src.src_begin), std::uint32_t(src.src_end)});
-    }
     const auto [b, n] = cleared_targets(c);
-    for (std::uint8_t kind = 1; kind < 4; ++kind) {
-      if (ranges[kind].empty()) continue;
+    auto run_kind = [&](std::uint8_t kind, std::span<const fmm::SourceRange> ranges) {
+      if (ranges.empty()) return;
       fmm::SourceBlock all{tree.src_x, tree.src_y, {}, {}, {}};
       if (kind & with_charge) all.charge = charge;
       if (kind & with_dipole) all.dipole_x = dipole_x, all.dipole_y = dipole_y;
-      fmm::p2p_gradient(all, ranges[kind], std::span(tree.target_x()).subspan(b, n),
+      fmm::p2p_gradient(all, ranges, std::span(tree.target_x()).subspan(b, n),
                         std::span(tree.target_y()).subspan(b, n),
                         std::span<double>(gx).subspan(b, n), std::span<double>(gy).subspan(b, n));
+    };
+    if (declared) {
+      const LeafRanges& r = leaf_ranges[present];  // found by evaluate(), before the passes
+      const auto at = static_cast<std::size_t>(3 * c);
+      for (std::uint8_t kind = 1; kind < 4; ++kind)
+        run_kind(kind, std::span(r.ranges).subspan(r.offset[at + kind - 1],
+                                                   r.offset[at + kind] - r.offset[at + kind - 1]));
+      return;
     }
+    thread_local std::vector<fmm::SourceRange> ranges[4];
+    for (auto& r : ranges) r.clear();
+    near_runs(
+        c, [&](std::int32_t s) { return leaf_strengths[s]; },
+        [&](std::uint8_t kind, fmm::SourceRange run) { ranges[kind].push_back(run); });
+    for (std::uint8_t kind = 1; kind < 4; ++kind) run_kind(kind, ranges[kind]);
   }
   void p2p(std::int32_t c) {
     const std::uint8_t leaf =
@@ -319,7 +374,10 @@ bool FmmEvaluator::move_points(fmm::PointsView sources, fmm::PointsView targets)
     P.times.tree = seconds_since(t0);
     t0 = Clock::now();
     kept = fmm::lists_still_accepted(P.tree, P.lists);
-    if (!kept) P.lists = fmm::build_interaction_lists(P.tree, P.prm.theta);
+    if (!kept) {
+      P.lists = fmm::build_interaction_lists(P.tree, P.prm.theta);
+      P.forget_leaf_ranges();
+    }
     P.times.lists = seconds_since(t0);
   });
   if (!kept) {
@@ -367,31 +425,52 @@ void FmmEvaluator::evaluate(fmm::StrengthsView s, std::span<double> potential,
   }
   // Otherwise L2P writes every target's result.
 
-  P.charge.resize(P.has_charge ? ns : 0);
-  P.dipole_x.resize(P.has_dipole ? ns : 0);
-  P.dipole_y.resize(P.has_dipole ? ns : 0);
+  // The tree-order arrays keep their size once made, so that the zeros strengths_at()
+  // leaves at the positions it skips stay.
+  if (P.has_charge && P.charge.size() != ns) P.charge.assign(ns, 0.0);
+  if (P.has_dipole && P.dipole_x.size() != ns)
+    P.dipole_x.assign(ns, 0.0), P.dipole_y.assign(ns, 0.0);
   P.scheduler->execute([&] {
     // Strengths into tree order through local pointers (through P, each store could
-    // alias the index and the arrays, and every element reloaded them), then checked
-    // finite over the gathered, contiguous arrays; only a bad one searches for the first
-    // bad caller index, the one reported.
+    // alias the index and the arrays, and every element reloaded them), each value's
+    // exponent tested as it passes; only a bad one searches for the first bad caller
+    // index, the one reported. With strengths_at() only the declared positions are read:
+    // a boundary-integral matvec's charges are on the particles and its dipoles on the
+    // walls, and the full gathers spent most of their time on the zeros.
     const std::int32_t* index = P.tree.src_index.data();
     const double* q = s.charge.data();
     const complex* d = s.dipole.data();
     double* __restrict cq = P.charge.data();
     double* __restrict dx = P.dipole_x.data();
     double* __restrict dy = P.dipole_y.data();
+    constexpr std::uint64_t exponent = 0x7ff0000000000000ULL;
+    auto bad_bits = [](double v) {
+      std::uint64_t bits;
+      std::memcpy(&bits, &v, sizeof bits);
+      return (bits & exponent) == exponent;
+    };
     std::atomic<bool> any_bad{false};
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, ns, 4096), [&](const auto& r) {
-      if (P.has_charge)
-        for (std::size_t i = r.begin(); i < r.end(); ++i) cq[i] = q[index[i]];
-      if (P.has_dipole)
-        for (std::size_t i = r.begin(); i < r.end(); ++i)
-          dx[i] = d[index[i]].real(), dy[i] = d[index[i]].imag();
-      if (!all_finite(P.has_charge ? cq : nullptr, P.has_dipole ? dx : nullptr,
-                      P.has_dipole ? dy : nullptr, r.begin(), r.end()))
-        any_bad = true;
-    });
+    // Over the declared positions `slots`, or every position.
+    auto gather = [&](const std::vector<std::int32_t>& slots, auto move) {
+      const std::int32_t* at = slots.data();
+      const std::size_t count = P.declared ? slots.size() : ns;
+      tbb::parallel_for(tbb::blocked_range<std::size_t>(0, count, 4096), [&](const auto& r) {
+        bool seen = false;
+        if (P.declared)
+          for (std::size_t k = r.begin(); k < r.end(); ++k) seen |= move(std::size_t(at[k]));
+        else
+          for (std::size_t k = r.begin(); k < r.end(); ++k) seen |= move(k);
+        if (seen) any_bad = true;
+      });
+    };
+    if (P.has_charge)
+      gather(P.charge_slots, [&](std::size_t i) { return bad_bits(cq[i] = q[index[i]]); });
+    if (P.has_dipole)
+      gather(P.dipole_slots, [&](std::size_t i) {
+        const complex v = d[index[i]];
+        dx[i] = v.real(), dy[i] = v.imag();
+        return bad_bits(v.real()) | bad_bits(v.imag());
+      });
     if (any_bad.load()) {
       std::size_t bad = ns;
       for (std::size_t j = 0; j < ns && bad == ns; ++j)
@@ -401,11 +480,19 @@ void FmmEvaluator::evaluate(fmm::StrengthsView s, std::span<double> potential,
       throw std::invalid_argument("fmm: source " + std::to_string(bad) +
                                   " has a non-finite strength");
     }
-    // Which leaves carry charges, dipoles or both, for the near field.
+    // Which leaves carry charges, dipoles or both, for the near field: as declared, or
+    // found from the values.
+    const std::uint8_t present = P.present =
+        (P.has_charge ? Plan::with_charge : 0) | (P.has_dipole ? Plan::with_dipole : 0);
+    if (P.declared) P.ranges_for(present);
     P.leaf_strengths.assign(P.tree.cells.size(), 0);
     tbb::parallel_for(std::size_t{0}, P.tree.cells.size(), [&](std::size_t c) {
       const fmm::Cell& cell = P.tree.cells[c];
       if (!cell.is_leaf()) return;
+      if (P.declared) {
+        P.leaf_strengths[c] = P.leaf_kinds[c] & present;
+        return;
+      }
       std::uint8_t kind = 0;
       for (auto i = static_cast<std::size_t>(cell.src_begin); i < std::size_t(cell.src_end); ++i) {
         if (P.has_charge && P.charge[i] != 0) kind |= Plan::with_charge;
@@ -420,9 +507,7 @@ void FmmEvaluator::evaluate(fmm::StrengthsView s, std::span<double> potential,
 void FmmEvaluator::outputs_at(std::span<const std::uint8_t> wanted) {
   Plan& P = *plan_;
   const std::size_t nt = P.tree.n_tgt();
-  if (wanted.size() != nt)
-    throw std::invalid_argument("fmm: outputs_at has " + std::to_string(wanted.size()) +
-                                " masks, expected " + std::to_string(nt));
+  check_count("outputs_at", wanted.size(), nt, "masks");
   const auto& index = P.tree.self ? P.tree.src_index : P.tree.tgt_index;
   P.target_outputs.assign(nt, 0);
   for (std::size_t i = 0; i < nt; ++i)
@@ -440,11 +525,40 @@ void FmmEvaluator::outputs_at(std::span<const std::uint8_t> wanted) {
   }
 }
 
+void FmmEvaluator::strengths_at(std::span<const std::uint8_t> kinds) {
+  Plan& P = *plan_;
+  const std::size_t ns = P.tree.n_src();
+  check_count("strengths_at", kinds.size(), ns, "masks");
+  // The same declaration again (a solve switching its outputs) keeps what was found.
+  if (P.declared && std::equal(kinds.begin(), kinds.end(), P.kinds.begin(), P.kinds.end())) return;
+  P.kinds.assign(kinds.begin(), kinds.end());
+  const auto& index = P.tree.src_index;
+  P.charge_slots.clear(), P.dipole_slots.clear();
+  for (std::size_t i = 0; i < ns; ++i) {
+    const std::uint8_t k = kinds[static_cast<std::size_t>(index[i])];
+    if (k & charge_source) P.charge_slots.push_back(std::int32_t(i));
+    if (k & dipole_source) P.dipole_slots.push_back(std::int32_t(i));
+  }
+  P.leaf_kinds.assign(P.tree.cells.size(), 0);
+  for (std::size_t c = 0; c < P.tree.cells.size(); ++c) {
+    const fmm::Cell& cell = P.tree.cells[c];
+    if (!cell.is_leaf()) continue;
+    std::uint8_t& leaf = P.leaf_kinds[c];
+    for (auto i = static_cast<std::size_t>(cell.src_begin); i < std::size_t(cell.src_end); ++i)
+      leaf |= kinds[static_cast<std::size_t>(index[i])] & (charge_source | dipole_source);
+  }
+  static_assert(charge_source == Plan::with_charge && dipole_source == Plan::with_dipole);
+  P.forget_leaf_ranges();
+  // The positions no longer declared hold zeros from now on.
+  std::fill(P.charge.begin(), P.charge.end(), 0.0);
+  std::fill(P.dipole_x.begin(), P.dipole_x.end(), 0.0);
+  std::fill(P.dipole_y.begin(), P.dipole_y.end(), 0.0);
+  P.declared = true;
+}
+
 void FmmEvaluator::potential_only_at(std::span<const std::uint8_t> wanted) {
   const std::size_t nt = plan_->tree.n_tgt();
-  if (wanted.size() != nt)
-    throw std::invalid_argument("fmm: potential_only_at has " + std::to_string(wanted.size()) +
-                                " flags, expected " + std::to_string(nt));
+  check_count("potential_only_at", wanted.size(), nt, "flags");
   std::vector<std::uint8_t> mask(nt);
   for (std::size_t i = 0; i < nt; ++i)
     mask[i] = gradient_output | (wanted[i] ? potential_output : 0);

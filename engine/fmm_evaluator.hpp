@@ -97,6 +97,15 @@ class FmmEvaluator {
   /// outputs_at() with the gradient everywhere and the potential where wanted[i] != 0.
   void potential_only_at(std::span<const std::uint8_t> wanted);
 
+  /// What a source may carry, as a bit mask (strengths_at()).
+  static constexpr std::uint8_t charge_source = 1, dipole_source = 2;
+  /// From now on source j carries only the strengths in kinds[j] (caller order, one mask
+  /// per source; every source may carry both until this is called): evaluations read
+  /// and check only those, take the others as zero whatever the arrays passed hold,
+  /// and no longer scan the values for leaves without strengths. A boundary-integral
+  /// matvec's charges are on the particles and its dipoles on the walls.
+  void strengths_at(std::span<const std::uint8_t> kinds);
+
   /// Adds work to every evaluation's task graph: a task
   /// that runs once all results are written (force integration, output), or one that
   /// runs alongside the passes and shares the cores with them (boundary-element

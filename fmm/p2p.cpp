@@ -97,6 +97,14 @@ MRF_KERNEL_CLONES void gradient_groups(const SourceBlock& src, std::span<const S
         const v8 ex = zx[c] - wx, ey = zy[c] - wy;
         const v8 r2 = ex * ex + ey * ey;
         const auto near = r2 > zero;
+        if constexpr (Charges && !Dipoles) {
+          // q / (z - w) = q conj(z - w) / r^2 with q on top of the division: two products
+          // fewer than through 1/(z - w), on the pipes this loop waits on.
+          const v8 qr = near ? q[j] / (near ? r2 : one) : zero;  // coincident points masked
+          fr[c] += ex * qr;
+          fi[c] -= ey * qr;
+          continue;
+        }
         const v8 inv = near ? one / (near ? r2 : one) : zero;  // coincident points masked
         const v8 ar = ex * inv, ai = -ey * inv;                // 1/(z - w)
         if constexpr (Charges) {

@@ -324,3 +324,94 @@ TEST_CASE("fmm: per-target outputs, potential only on one set and gradient only 
   CHECK_THROWS_WITH_AS(f.outputs_at(std::vector<std::uint8_t>(3, 1)),
                        doctest::Contains("outputs_at has 3 masks"), std::invalid_argument);
 }
+
+TEST_CASE("fmm: declared source kinds, charges on one set and dipoles on another") {
+  // strengths_at(): the values at the positions not declared are ignored, so garbage
+  // there (here NaN) changes nothing; the results equal those of the full gather
+  // bitwise, and those stay below eps against the direct sum. The outputs of a
+  // boundary-integral matvec (the gradient alone off the band), so that the near field
+  // reads its runs of sources in place, the runs found once per declaration. A NaN at
+  // a declared position is still reported, by its caller index.
+  const auto p = testing::make_points("clusters", 4000, 15);
+  const std::size_t n = p.size();
+  const auto [q, d, band] = band_sources(p, 16);
+  std::vector<std::uint8_t> kinds(n), want(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    kinds[i] = band[i] ? FmmEvaluator::dipole_source : FmmEvaluator::charge_source;
+    want[i] = band[i] ? FmmEvaluator::potential_output : FmmEvaluator::gradient_output;
+  }
+  std::vector<double> q_garbage = q;
+  std::vector<complex> d_garbage = d;
+  for (std::size_t i = 0; i < n; ++i)
+    if (band[i])
+      q_garbage[i] = std::nan("");
+    else
+      d_garbage[i] = {std::nan(""), 1.0};
+  // Bitwise equal where wanted; the largest error against the direct sum there.
+  auto check = [&](const std::vector<double>& u, const std::vector<complex>& g,
+                   const std::vector<double>& ud, const std::vector<complex>& gd,
+                   std::span<const double> x, std::span<const double> y, double eps,
+                   bool with_dipoles) {
+    std::size_t differ = 0;
+    for (std::size_t i = 0; i < n; ++i) differ += band[i] ? u[i] != ud[i] : g[i] != gd[i];
+    CHECK(differ == 0);
+    std::vector<double> ur(n);
+    std::vector<complex> gr(n);
+    fmm::direct_sum({x, y},
+                    {q, with_dipoles ? std::span<const complex>(d) : std::span<const complex>{}},
+                    {x, y}, ur, gr);
+    double eu = 0, eg = 0, mu = 0, mg = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+      mu = std::max(mu, std::abs(ur[i])), mg = std::max(mg, std::abs(gr[i]));
+      if (band[i])
+        eu = std::max(eu, std::abs(ud[i] - ur[i]));
+      else
+        eg = std::max(eg, std::abs(gd[i] - gr[i]));
+    }
+    CHECK(eu / mu < eps);
+    CHECK(eg / mg < eps);
+  };
+  for (double eps : {1e-4, 1e-9}) {
+    FmmEvaluator full({p.x, p.y}, {.eps = eps, .threads = 2});
+    FmmEvaluator declared({p.x, p.y}, {.eps = eps, .threads = 2});
+    full.outputs_at(want);
+    declared.outputs_at(want);
+    declared.strengths_at(kinds);
+    std::vector<double> u(n), ud(n);
+    std::vector<complex> g(n), gd(n);
+    CAPTURE(eps);
+    full.evaluate({q, d}, u, g);
+    declared.evaluate({q_garbage, d_garbage}, ud, gd);
+    check(u, g, ud, gd, p.x, p.y, eps, true);
+    // Charges alone: the walls' leaves drop out of the near field.
+    declared.evaluate({.charge = q_garbage}, ud, gd);
+    full.evaluate({.charge = q}, u, g);
+    check(u, g, ud, gd, p.x, p.y, eps, false);
+    // Moved not at all (the lists stand) and far (they are built anew): the near runs
+    // found for the declaration follow.
+    for (double shift : {0.0, 0.2}) {
+      std::vector<double> x = p.x, y = p.y;
+      for (std::size_t i = 0; i < n; ++i) x[i] += shift * std::sin(40.0 * y[i]);
+      full.move_points({x, y});
+      CHECK(declared.move_points({x, y}) == (shift == 0));
+      full.evaluate({q, d}, u, g);
+      declared.evaluate({q_garbage, d_garbage}, ud, gd);
+      CAPTURE(shift);
+      check(u, g, ud, gd, x, y, eps, true);
+    }
+  }
+  FmmEvaluator f({p.x, p.y}, {.eps = 1e-6});
+  f.strengths_at(kinds);
+  std::size_t first_charge = 0;
+  while (band[first_charge]) ++first_charge;
+  std::vector<double> bad = q;
+  bad[first_charge] = std::nan("");
+  std::vector<double> u(n);
+  std::vector<complex> g(n);
+  const std::string message =
+      "source " + std::to_string(first_charge) + " has a non-finite strength";
+  CHECK_THROWS_WITH_AS(f.evaluate({bad, d}, u, g), doctest::Contains(message.c_str()),
+                       std::invalid_argument);
+  CHECK_THROWS_WITH_AS(f.strengths_at(std::vector<std::uint8_t>(3, 1)),
+                       doctest::Contains("strengths_at has 3 masks"), std::invalid_argument);
+}
