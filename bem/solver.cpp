@@ -137,14 +137,36 @@ struct Solver::Impl {
     matvec_terms += fmm->last_order();
     ++matvecs;
     field_of_density = u.data() == density.data() && slack == 1 ? density.data() : nullptr;
+    // Particle by particle and over the walls' nodes in parallel: run after the passes on
+    // one core, these sweeps left the other idle (each value is computed as it was).
     const std::size_t np = mesh.particle_nodes, n = mesh.size();
-    for (std::size_t t = 0; t < np; ++t)
-      out[t] = (std::conj(mesh.nu[t]) * grad[t]).real() + near_part[t];
-    for (std::size_t t = np; t < n; ++t) out[t] = pot[t] + near_part[t];
-    for (std::size_t t = 0; t < np; ++t) out[t] = u[t] - 2 * mesh.contrast[t] * out[t];
-    if (options.mean_completion) add_mean_completion(u, out);
-    for (std::size_t t = np; t < n; ++t) out[t] = u[t] + 2 * out[t];
+    scheduler->execute([&] {
+      tbb::parallel_invoke(
+          [&] {
+            tbb::parallel_for(tbb::blocked_range<std::size_t>(0, problem.particles.size(), 32),
+                              [&](const auto& r) {
+                                for (std::size_t k = r.begin(); k < r.end(); ++k)
+                                  particle_rows(k, u, out);
+                              });
+          },
+          [&] {
+            tbb::parallel_for(tbb::blocked_range<std::size_t>(np, n, 4096), [&](const auto& r) {
+              for (std::size_t t = r.begin(); t < r.end(); ++t)
+                out[t] = u[t] + 2 * (pot[t] + near_part[t]);
+            });
+          });
+    });
     matvec_seconds += seconds_since(t0);
+  }
+
+  // Particle k's rows of the matvec: u - 2 lambda (n . grad + near), plus the mean
+  // completion below.
+  void particle_rows(std::size_t k, std::span<const double> u, std::span<double> out) const {
+    const std::size_t b = mesh.particle_begin[k], e = mesh.particle_begin[k + 1];
+    for (std::size_t t = b; t < e; ++t)
+      out[t] =
+          u[t] - 2 * mesh.contrast[t] * ((std::conj(mesh.nu[t]) * grad[t]).real() + near_part[t]);
+    if (options.mean_completion) add_mean_completion(k, u, out);
   }
 
   // A particle's own K' maps its mean (net charge) to half of it, so the mean mode of
@@ -154,15 +176,12 @@ struct Solver::Impl {
   // lambda_k times the mean back moves those eigenvalues to 1 and leaves every zero-mean
   // density, the solution among them, as it was (the interior Neumann problem's
   // rank-one completion, one per particle).
-  void add_mean_completion(std::span<const double> u, std::span<double> out) const {
-    const std::size_t M = problem.particles.size();
-    for (std::size_t k = 0; k < M; ++k) {
-      const std::size_t b = mesh.particle_begin[k], e = mesh.particle_begin[k + 1];
-      double mean = 0, length = 0;
-      for (std::size_t t = b; t < e; ++t) mean += mesh.ds[t] * u[t], length += mesh.ds[t];
-      if (length > 0) mean /= length;
-      for (std::size_t t = b; t < e; ++t) out[t] += mesh.contrast[t] * mean;
-    }
+  void add_mean_completion(std::size_t k, std::span<const double> u, std::span<double> out) const {
+    const std::size_t b = mesh.particle_begin[k], e = mesh.particle_begin[k + 1];
+    double mean = 0, length = 0;
+    for (std::size_t t = b; t < e; ++t) mean += mesh.ds[t] * u[t], length += mesh.ds[t];
+    if (length > 0) mean /= length;
+    for (std::size_t t = b; t < e; ++t) out[t] += mesh.contrast[t] * mean;
   }
 
   // The unknowns carry only what the particles add to the applied potential
