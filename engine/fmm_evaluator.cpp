@@ -171,7 +171,13 @@ struct FmmEvaluator::Plan {
     const fmm::Cell& cell = tree.cells[c];
     auto a = mp(c);
     std::fill(a.begin(), a.end(), complex(0));
-    if (cell.n_src() > 0) fmm::p2m(*tables, sources(cell), cell.cx, cell.cy, cell.half, a);
+    if (cell.n_src() == 0) return;
+    // Only the kinds the leaf carries: a particles' leaf has no dipoles to expand.
+    fmm::SourceBlock src = sources(cell);
+    const std::uint8_t kind = leaf_strengths[static_cast<std::size_t>(c)];
+    if (!(kind & with_charge)) src.charge = {};
+    if (!(kind & with_dipole)) src.dipole_x = src.dipole_y = {};
+    fmm::p2m(*tables, src, cell.cx, cell.cy, cell.half, a);
   }
   void m2m(std::int32_t c) {
     const fmm::Cell& cell = tree.cells[c];
