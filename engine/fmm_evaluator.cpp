@@ -300,8 +300,11 @@ struct FmmEvaluator::Plan {
     const auto& index = tree.self ? tree.src_index : tree.tgt_index;
     const auto b = static_cast<std::size_t>(cell.tgt_begin);
     const auto n = static_cast<std::size_t>(cell.n_tgt());
+    // A leaf that wants the gradient alone (the particles' nodes) skips the potential.
+    const bool gradient_only = !leaf_outputs.empty() && leaf_outputs[c] == gradient_output;
     fmm::l2p(*tables, lc(c), cell.cx, cell.cy, cell.half, std::span(tree.target_x()).subspan(b, n),
-             std::span(tree.target_y()).subspan(b, n), std::span<double>(pot).subspan(b, n),
+             std::span(tree.target_y()).subspan(b, n),
+             gradient_only ? std::span<double>{} : std::span<double>(pot).subspan(b, n),
              std::span<double>(gx).subspan(b, n), std::span<double>(gy).subspan(b, n));
     // Results go straight to the caller's order.
     for (std::size_t i = b; i < b + n; ++i) {

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <cstring>
 #include <mrfluid/fmm/detail/clones.hpp>
+#include <mrfluid/fmm/detail/scratch.hpp>
 #include <mrfluid/fmm/expansions.hpp>
 #include <type_traits>
 
@@ -107,7 +108,8 @@ void m2m(const ExpansionTables& t, std::span<const complex> a, complex cc, doubl
   const int p = t.p;
   const complex z0 = cc - cp;
   const complex r = sc / z0, up = z0 / sp;
-  complex beta[128];
+  detail::ComplexScratch<128> beta_scratch;
+  complex* beta = beta_scratch.data();
   assert(p <= 128);
   times_powers(a, r, p, beta);
   out[0] += a[0];
@@ -130,7 +132,8 @@ void m2l(const ExpansionTables& t, std::span<const complex> a, complex cs, doubl
   const int p = t.p;
   const complex z0 = cs - ct;
   const complex r = -ss / z0, down = st / z0;
-  complex alpha[128];
+  detail::ComplexScratch<128> alpha_scratch;
+  complex* alpha = alpha_scratch.data();
   assert(p <= 128);
   times_powers(a, r, p, alpha);
   complex b0 = a[0].real() * std::log(-z0);
@@ -258,7 +261,8 @@ void l2l(const ExpansionTables& t, std::span<const complex> b, complex cp, doubl
   const int p = t.p;
   const complex z0 = cc - cp;
   const complex r = z0 / sp, down = sc / z0;
-  complex gamma[128];
+  detail::ComplexScratch<128> gamma_scratch;
+  complex* gamma = gamma_scratch.data();
   assert(p <= 128);
   times_powers(b, r, p, gamma);
   complex dl = 1.0;
@@ -276,7 +280,10 @@ void l2l(const ExpansionTables& t, std::span<const complex> b, complex cp, doubl
 // rho, F and F' stay there for all p steps (through arrays in memory, each step loaded and
 // stored them all, and the loop ran at the load and store ports' pace).
 namespace {
-template <int NV>
+// With the potential, F and F' by one Horner each (F' reads F's running value); for the
+// gradient alone, F' = sum_l (l + 1) b_(l+1) rho^l by one Horner on those coefficients
+// (`b` then holds them), half the work.
+template <int NV, bool Potential>
 MRF_KERNEL_CLONES void l2p_batch(const complex* b, int p, double cx, double cy, double inv_s,
                                  const double* tx, const double* ty, std::size_t n, double* pot,
                                  double* gx, double* gy) {
@@ -287,31 +294,41 @@ MRF_KERNEL_CLONES void l2p_batch(const complex* b, int p, double cx, double cy, 
     x[i] = (tx[j] - cx) * inv_s, y[i] = (ty[j] - cy) * inv_s;
   }
   v8 rr[NV], ri[NV], fr[NV], fi[NV], dr[NV], di[NV];
+  // The gradient alone: the derivative's coefficients, p - 1 of them, in fr, fi.
+  const int top = Potential ? p - 1 : p - 2;
   for (int v = 0; v < NV; ++v) {
     std::memcpy(&rr[v], x + 8 * v, sizeof(v8));
     std::memcpy(&ri[v], y + 8 * v, sizeof(v8));
-    fr[v] = rr[v] * 0.0 + b[p - 1].real();
-    fi[v] = rr[v] * 0.0 + b[p - 1].imag();
+    fr[v] = rr[v] * 0.0 + b[top].real();
+    fi[v] = rr[v] * 0.0 + b[top].imag();
     dr[v] = di[v] = rr[v] * 0.0;
   }
-  for (int l = p - 2; l >= 0; --l) {
+  for (int l = top - 1; l >= 0; --l) {
     const double br = b[l].real(), bi = b[l].imag();
     for (int v = 0; v < NV; ++v) {
-      const v8 ndr = dr[v] * rr[v] - di[v] * ri[v] + fr[v];
-      const v8 ndi = dr[v] * ri[v] + di[v] * rr[v] + fi[v];
+      if constexpr (Potential) {
+        const v8 ndr = dr[v] * rr[v] - di[v] * ri[v] + fr[v];
+        const v8 ndi = dr[v] * ri[v] + di[v] * rr[v] + fi[v];
+        dr[v] = ndr, di[v] = ndi;
+      }
       const v8 nfr = fr[v] * rr[v] - fi[v] * ri[v] + br;
       const v8 nfi = fr[v] * ri[v] + fi[v] * rr[v] + bi;
-      dr[v] = ndr, di[v] = ndi, fr[v] = nfr, fi[v] = nfi;
+      fr[v] = nfr, fi[v] = nfi;
     }
   }
   alignas(64) double u[W];
   for (int v = 0; v < NV; ++v) {
-    std::memcpy(u + 8 * v, &fr[v], sizeof(v8));
-    std::memcpy(x + 8 * v, &dr[v], sizeof(v8));
-    std::memcpy(y + 8 * v, &di[v], sizeof(v8));
+    if constexpr (Potential) {
+      std::memcpy(u + 8 * v, &fr[v], sizeof(v8));
+      std::memcpy(x + 8 * v, &dr[v], sizeof(v8));
+      std::memcpy(y + 8 * v, &di[v], sizeof(v8));
+    } else {
+      std::memcpy(x + 8 * v, &fr[v], sizeof(v8));
+      std::memcpy(y + 8 * v, &fi[v], sizeof(v8));
+    }
   }
   for (std::size_t i = 0; i < n; ++i) {
-    pot[i] += u[i];
+    if constexpr (Potential) pot[i] += u[i];
     gx[i] += x[i] * inv_s;
     gy[i] -= y[i] * inv_s;
   }
@@ -324,12 +341,25 @@ void l2p(const ExpansionTables& t, std::span<const complex> b, double cx, double
   constexpr std::size_t batch = 40;
   const int p = t.p;
   const double inv_s = 1.0 / s;
+  const bool potential = !pot.empty();
+  detail::ComplexScratch<128> scratch;  // (l + 1) b_(l+1), for the gradient alone
+  complex* derivative = scratch.data();
+  assert(p <= 128);
+  if (!potential) {
+    if (p < 2) return;  // a constant: no gradient
+    for (int l = 0; l + 1 < p; ++l)
+      derivative[l] = double(l + 1) * b[static_cast<std::size_t>(l + 1)];
+  }
   for (std::size_t first = 0; first < tx.size(); first += batch) {
     const std::size_t n = std::min(batch, tx.size() - first);
     with_vectors<5>(n, [&](auto nv) {
-      l2p_batch<decltype(nv)::value>(b.data(), p, cx, cy, inv_s, tx.data() + first,
-                                     ty.data() + first, n, pot.data() + first, gx.data() + first,
-                                     gy.data() + first);
+      constexpr int NV = decltype(nv)::value;
+      if (potential)
+        l2p_batch<NV, true>(b.data(), p, cx, cy, inv_s, tx.data() + first, ty.data() + first, n,
+                            pot.data() + first, gx.data() + first, gy.data() + first);
+      else
+        l2p_batch<NV, false>(derivative, p, cx, cy, inv_s, tx.data() + first, ty.data() + first, n,
+                             nullptr, gx.data() + first, gy.data() + first);
     });
   }
 }

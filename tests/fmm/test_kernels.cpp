@@ -217,6 +217,24 @@ TEST_CASE("l2p equals the local expansion summed one target at a time") {
       CHECK(std::abs(gx[i] - 2.0 - dFh.real() / s) <= 1e-13);
       CHECK(std::abs(gy[i] - 3.0 + dFh.imag() / s) <= 1e-13);
     }
+    // The gradient alone (no potential output): the same F', by its own Horner.
+    std::vector<double> hx(n, 2.0), hy(n, 3.0);
+    l2p(T, b, cx, cy, s, tx, ty, {}, hx, hy);
+    for (std::size_t i = 0; i < n; ++i) {
+      CHECK(std::abs(hx[i] - gx[i]) <= 1e-13);
+      CHECK(std::abs(hy[i] - gy[i]) <= 1e-13);
+    }
+  }
+  // Orders 1 and 2: no gradient, and a constant one.
+  for (int q : {1, 2}) {
+    ExpansionTables Tq(q);
+    std::vector<complex> c = {complex(0.5, 0.2), complex(-0.3, 0.7)};
+    std::vector<double> tx = {0.1, 0.2}, ty = {-0.1, 0.05}, hx(2, 1.0), hy(2, 1.0);
+    l2p(Tq, std::span(c).first(std::size_t(q)), 0.0, 0.0, 0.5, tx, ty, {}, hx, hy);
+    for (std::size_t i = 0; i < 2; ++i) {
+      CHECK(hx[i] == doctest::Approx(q == 1 ? 1.0 : 1.0 + c[1].real() / 0.5));
+      CHECK(hy[i] == doctest::Approx(q == 1 ? 1.0 : 1.0 - c[1].imag() / 0.5));
+    }
   }
 }
 
