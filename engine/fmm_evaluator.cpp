@@ -481,10 +481,15 @@ void FmmEvaluator::evaluate(fmm::StrengthsView s, std::span<double> potential,
         return bad_bits(v.real()) | bad_bits(v.imag());
       });
     if (any_bad.load()) {
+      // Among the declared strengths only: the others may hold anything.
+      auto may = [&](std::size_t j, std::uint8_t kind) {
+        return !P.declared || (P.kinds[j] & kind);
+      };
       std::size_t bad = ns;
       for (std::size_t j = 0; j < ns && bad == ns; ++j)
-        if ((P.has_charge && !std::isfinite(q[j])) ||
-            (P.has_dipole && !(std::isfinite(d[j].real()) && std::isfinite(d[j].imag()))))
+        if ((P.has_charge && may(j, charge_source) && !std::isfinite(q[j])) ||
+            (P.has_dipole && may(j, dipole_source) &&
+             !(std::isfinite(d[j].real()) && std::isfinite(d[j].imag()))))
           bad = j;
       throw std::invalid_argument("fmm: source " + std::to_string(bad) +
                                   " has a non-finite strength");

@@ -402,15 +402,17 @@ TEST_CASE("fmm: declared source kinds, charges on one set and dipoles on another
   }
   FmmEvaluator f({p.x, p.y}, {.eps = 1e-6});
   f.strengths_at(kinds);
-  std::size_t first_charge = 0;
-  while (band[first_charge]) ++first_charge;
-  std::vector<double> bad = q;
-  bad[first_charge] = std::nan("");
+  // The last charge made NaN: the garbage at undeclared positions before it in caller
+  // order (the walls' charges, the particles' dipoles) is not what is reported.
+  std::size_t bad_at = n - 1;
+  while (band[bad_at]) --bad_at;
+  REQUIRE(std::count(band.begin(), band.begin() + std::ptrdiff_t(bad_at), 1) > 0);
+  std::vector<double> bad = q_garbage;
+  bad[bad_at] = std::nan("");
   std::vector<double> u(n);
   std::vector<complex> g(n);
-  const std::string message =
-      "source " + std::to_string(first_charge) + " has a non-finite strength";
-  CHECK_THROWS_WITH_AS(f.evaluate({bad, d}, u, g), doctest::Contains(message.c_str()),
+  const std::string message = "source " + std::to_string(bad_at) + " has a non-finite strength";
+  CHECK_THROWS_WITH_AS(f.evaluate({bad, d_garbage}, u, g), doctest::Contains(message.c_str()),
                        std::invalid_argument);
   CHECK_THROWS_WITH_AS(f.strengths_at(std::vector<std::uint8_t>(3, 1)),
                        doctest::Contains("strengths_at has 3 masks"), std::invalid_argument);
