@@ -282,7 +282,8 @@ void l2l(const ExpansionTables& t, std::span<const complex> b, complex cp, doubl
 namespace {
 // With the potential, F and F' by one Horner each (F' reads F's running value); for the
 // gradient alone, F' = sum_l (l + 1) b_(l+1) rho^l by one Horner on those coefficients
-// (`b` then holds them), half the work.
+// (`b` then holds them): half the arithmetic, though the one chain's latency keeps the
+// saving near a quarter at 1-5 vectors (perf/RESULTS.md).
 template <int NV, bool Potential>
 MRF_KERNEL_CLONES void l2p_batch(const complex* b, int p, double cx, double cy, double inv_s,
                                  const double* tx, const double* ty, std::size_t n, double* pot,

@@ -55,7 +55,7 @@ void l2l(const ExpansionTables& t, std::span<const complex> parent, complex c_pa
          double s_parent, complex c_child, double s_child, std::span<complex> child);
 
 /// Local expansion -> potential and gradient at targets (added). `pot` may be empty: the
-/// gradient alone, by half the work.
+/// gradient alone, by one Horner chain instead of two.
 void l2p(const ExpansionTables& t, std::span<const complex> local, double cx, double cy, double s,
          std::span<const double> tx, std::span<const double> ty, std::span<double> pot,
          std::span<double> gx, std::span<double> gy);

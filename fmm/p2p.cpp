@@ -103,18 +103,18 @@ MRF_KERNEL_CLONES void gradient_groups(const SourceBlock& src, std::span<const S
           const v8 qr = near ? q[j] / (near ? r2 : one) : zero;  // coincident points masked
           fr[c] += ex * qr;
           fi[c] -= ey * qr;
-          continue;
-        }
-        const v8 inv = near ? one / (near ? r2 : one) : zero;  // coincident points masked
-        const v8 ar = ex * inv, ai = -ey * inv;                // 1/(z - w)
-        if constexpr (Charges) {
-          fr[c] += q[j] * ar;
-          fi[c] += q[j] * ai;
-        }
-        if constexpr (Dipoles) {
-          const v8 br = ar * ar - ai * ai, bi = 2.0 * ar * ai;  // 1/(z - w)^2
-          fr[c] -= dx_[j] * br - dy_[j] * bi;
-          fi[c] -= dx_[j] * bi + dy_[j] * br;
+        } else {
+          const v8 inv = near ? one / (near ? r2 : one) : zero;  // coincident points masked
+          const v8 ar = ex * inv, ai = -ey * inv;                // 1/(z - w)
+          if constexpr (Charges) {
+            fr[c] += q[j] * ar;
+            fi[c] += q[j] * ai;
+          }
+          if constexpr (Dipoles) {
+            const v8 br = ar * ar - ai * ai, bi = 2.0 * ar * ai;  // 1/(z - w)^2
+            fr[c] -= dx_[j] * br - dy_[j] * bi;
+            fi[c] -= dx_[j] * bi + dy_[j] * br;
+          }
         }
       }
     }

@@ -15,7 +15,6 @@ class ComplexScratch {
   std::complex<double>* data() {
     return std::launder(reinterpret_cast<std::complex<double>*>(raw_));
   }
-  static constexpr std::size_t size() { return N; }
 
  private:
   alignas(std::complex<double>) std::byte raw_[N * sizeof(std::complex<double>)];
