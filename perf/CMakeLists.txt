@@ -27,3 +27,6 @@ target_link_libraries(local_force_probe PRIVATE mrfluid::mrfluid CLI11::CLI11 mr
 add_executable(recycle_probe recycle_probe.cpp)
 target_link_libraries(recycle_probe PRIVATE mrfluid::mrfluid CLI11::CLI11 Eigen3::Eigen
                       mrfluid_settings)
+
+add_executable(circle_m2p_probe circle_m2p_probe.cpp)
+target_link_libraries(circle_m2p_probe PRIVATE mrfluid::mrfluid CLI11::CLI11 mrfluid_settings)
