@@ -365,4 +365,94 @@ void l2p(const ExpansionTables& t, std::span<const complex> b, double cx, double
   }
 }
 
+// The multipole's series in zeta = s / (z - c), as l2p's in rho: F' = (zeta / s) (a_0 -
+// zeta Q(zeta)) with Q = sum_{k>=1} k â_k zeta^(k-1), and for the potential G = zeta H,
+// H = sum_{k>=1} â_k zeta^(k-1), beside it. NV vectors of 8 targets advance their chains
+// side by side, so that the multiply-adds do not wait on one another.
+namespace {
+template <int NV, bool Potential>
+MRF_KERNEL_CLONES void m2p_batch(const complex* a, const complex* ka, int terms, double cx,
+                                 double cy, double s, const double* tx, const double* ty,
+                                 std::size_t n, double* pot, double* gx, double* gy) {
+  constexpr int W = 8 * NV;
+  alignas(64) double x[W], y[W], lg[W];
+  for (int i = 0; i < W; ++i) {
+    const std::size_t j = std::min<std::size_t>(i, n - 1);  // pad with the last
+    const double ex = tx[j] - cx, ey = ty[j] - cy, r2 = ex * ex + ey * ey;
+    x[i] = s * ex / r2, y[i] = -s * ey / r2;  // zeta
+    if constexpr (Potential) lg[i] = r2;
+  }
+  if constexpr (Potential) {
+#pragma omp simd
+    for (int i = 0; i < W; ++i) lg[i] = 0.5 * std::log(lg[i]);  // log |z - c|
+  }
+  v8 zr[NV], zi[NV], qr[NV], qi[NV], hr[NV], hi[NV];
+  const int top = terms - 1;  // Q's and H's highest coefficient: k = terms - 1
+  for (int v = 0; v < NV; ++v) {
+    std::memcpy(&zr[v], x + 8 * v, sizeof(v8));
+    std::memcpy(&zi[v], y + 8 * v, sizeof(v8));
+    qr[v] = zr[v] * 0.0 + (top >= 1 ? ka[top].real() : 0.0);
+    qi[v] = zr[v] * 0.0 + (top >= 1 ? ka[top].imag() : 0.0);
+    hr[v] = zr[v] * 0.0 + (top >= 1 ? a[top].real() : 0.0);
+    hi[v] = zr[v] * 0.0 + (top >= 1 ? a[top].imag() : 0.0);
+  }
+  for (int k = top - 1; k >= 1; --k) {
+    const double kr = ka[k].real(), ki = ka[k].imag(), ar = a[k].real(), ai = a[k].imag();
+    for (int v = 0; v < NV; ++v) {
+      const v8 nqr = qr[v] * zr[v] - qi[v] * zi[v] + kr;
+      qi[v] = qr[v] * zi[v] + qi[v] * zr[v] + ki;
+      qr[v] = nqr;
+      if constexpr (Potential) {
+        const v8 nhr = hr[v] * zr[v] - hi[v] * zi[v] + ar;
+        hi[v] = hr[v] * zi[v] + hi[v] * zr[v] + ai;
+        hr[v] = nhr;
+      }
+    }
+  }
+  const double a0 = a[0].real(), inv_s = 1.0 / s;
+  alignas(64) double fr[W], fi[W], u[W];
+  for (int v = 0; v < NV; ++v) {
+    // D = a_0 - zeta Q, F' = zeta D / s.
+    const v8 dr = a0 - (zr[v] * qr[v] - zi[v] * qi[v]), di = -(zr[v] * qi[v] + zi[v] * qr[v]);
+    const v8 gr = (zr[v] * dr - zi[v] * di) * inv_s, gi = (zr[v] * di + zi[v] * dr) * inv_s;
+    std::memcpy(fr + 8 * v, &gr, sizeof(v8));
+    std::memcpy(fi + 8 * v, &gi, sizeof(v8));
+    if constexpr (Potential) {
+      const v8 re = zr[v] * hr[v] - zi[v] * hi[v];  // Re(zeta H)
+      std::memcpy(u + 8 * v, &re, sizeof(v8));
+    }
+  }
+  for (std::size_t i = 0; i < n; ++i) {
+    if constexpr (Potential) pot[i] += a0 * lg[i] + u[i];
+    gx[i] += fr[i];
+    gy[i] -= fi[i];  // grad = conj(F')
+  }
+}
+}  // namespace
+
+void m2p(const ExpansionTables& t, std::span<const complex> a, int terms, double cx, double cy,
+         double s, std::span<const double> tx, std::span<const double> ty, std::span<double> pot,
+         std::span<double> gx, std::span<double> gy) {
+  constexpr std::size_t batch = 32;
+  terms = std::clamp(terms, 1, t.p);
+  // a_0 is the sources' total charge, real (p2m), so Re(a_0 log(z - c)) = a_0 log|z - c|.
+  detail::ComplexScratch<128> scratch;  // k â_k
+  complex* ka = scratch.data();
+  assert(terms <= 128);
+  for (int k = 0; k < terms; ++k) ka[k] = double(k) * a[static_cast<std::size_t>(k)];
+  const bool potential = !pot.empty();
+  for (std::size_t first = 0; first < tx.size(); first += batch) {
+    const std::size_t n = std::min(batch, tx.size() - first);
+    with_vectors<4>(n, [&](auto nv) {
+      constexpr int NV = decltype(nv)::value;
+      if (potential)
+        m2p_batch<NV, true>(a.data(), ka, terms, cx, cy, s, tx.data() + first, ty.data() + first, n,
+                            pot.data() + first, gx.data() + first, gy.data() + first);
+      else
+        m2p_batch<NV, false>(a.data(), ka, terms, cx, cy, s, tx.data() + first, ty.data() + first,
+                             n, nullptr, gx.data() + first, gy.data() + first);
+    });
+  }
+}
+
 }  // namespace mrf::fmm

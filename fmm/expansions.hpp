@@ -60,4 +60,16 @@ void l2p(const ExpansionTables& t, std::span<const complex> local, double cx, do
          std::span<const double> tx, std::span<const double> ty, std::span<double> pot,
          std::span<double> gx, std::span<double> gy);
 
+/// Multipole expansion -> potential and gradient at targets outside its disc (added):
+///   F = a_0 log(z - c) + sum_{k=1}^{p-1} â_k zeta^k,   zeta = s / (z - c).
+/// The near field of a source whose expansion is exact at every distance outside it: a
+/// circle carrying the trigonometric interpolant of its n nodal values has the nodes'
+/// own multipole of order n/2 + 1 (the last term halved) as its exact single layer
+/// (bem/layer_weights.hpp), where a point sum of the nodes needs corrections near it.
+/// `terms` <= t.p cuts the series (fewer where the targets are farther). `pot` may be
+/// empty: the gradient alone, one Horner chain instead of two.
+void m2p(const ExpansionTables& t, std::span<const complex> multipole, int terms, double cx,
+         double cy, double s, std::span<const double> tx, std::span<const double> ty,
+         std::span<double> pot, std::span<double> gx, std::span<double> gy);
+
 }  // namespace mrf::fmm

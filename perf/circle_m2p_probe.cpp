@@ -209,9 +209,9 @@ int main(int argc, char** argv) {
 
   // The series through the library's P2M (the circle's nodes as charges about its
   // centre, order n/2 + 1): what an evaluation would pay per product to form them.
+  std::map<int, mrf::fmm::ExpansionTables> tables;
+  std::vector<std::vector<complex>> multipole(M);
   {
-    std::map<int, mrf::fmm::ExpansionTables> tables;
-    std::vector<std::vector<complex>> a(M);
     const auto ds = solver.weights();
     std::vector<double> q(u.size()), x(u.size()), yy(u.size());
     for (std::size_t i = 0; i < u.size(); ++i)
@@ -219,23 +219,24 @@ int main(int argc, char** argv) {
     for (std::size_t k = 0; k < M; ++k) {
       const int n = int(solver.particle_end(k) - solver.particle_begin(k));
       tables.try_emplace(n, n / 2 + 1);
-      a[k].resize(n / 2 + 1);
+      multipole[k].resize(n / 2 + 1);
     }
     const double t = median_seconds(repeat, [&] {
       for (std::size_t k = 0; k < M; ++k) {
         const std::size_t b = solver.particle_begin(k), e = solver.particle_end(k);
-        std::fill(a[k].begin(), a[k].end(), 0.0);
+        std::fill(multipole[k].begin(), multipole[k].end(), 0.0);
         const mrf::fmm::SourceBlock src{std::span(x).subspan(b, e - b),
                                         std::span(yy).subspan(b, e - b),
                                         std::span(q).subspan(b, e - b),
                                         {},
                                         {}};
         mrf::fmm::p2m(tables.at(int(e - b)), src, problem.particles[k].x, problem.particles[k].y,
-                      1.0, a[k]);
+                      1.0, multipole[k]);
       }
     });
     std::printf("series by P2M at order n/2 + 1, every circle: %.3f ms (%.2f of the product)\n",
                 1e3 * t, t / t_product);
+    for (auto& m : multipole) m.back() *= 0.5;  // the interpolant's Nyquist term
   }
   std::vector<double> tx(u.size()), ty(u.size()), fr(u.size()), fi(u.size());
   for (std::size_t i = 0; i < u.size(); ++i) tx[i] = nodes[i][0], ty[i] = nodes[i][1];
@@ -251,10 +252,23 @@ int main(int argc, char** argv) {
   };
   auto time_pairs = [&](const Pairs& near) {
     return median_seconds(repeat, [&] {
-      for (std::size_t a = 0; a < M; ++a) {
-        const std::size_t b = solver.particle_begin(a), e = solver.particle_end(a);
-        for (const auto& [k, K] : near[a])
+      for (std::size_t i = 0; i < M; ++i) {
+        const std::size_t b = solver.particle_begin(i), e = solver.particle_end(i);
+        for (const auto& [k, K] : near[i])
           m2p_gradient(series[k], K, &tx[b], &ty[b], int(e - b), &fr[b], &fi[b]);
+      }
+    });
+  };
+  // The same through the library's kernel (fmm::m2p, gradient only, terms 0..K).
+  auto time_pairs_library = [&](const Pairs& near) {
+    return median_seconds(repeat, [&] {
+      for (std::size_t i = 0; i < M; ++i) {
+        const std::size_t b = solver.particle_begin(i), e = solver.particle_end(i);
+        for (const auto& [k, K] : near[i])
+          mrf::fmm::m2p(tables.at(series[k].n), multipole[k], K + 1, problem.particles[k].x,
+                        problem.particles[k].y, 1.0, std::span(tx).subspan(b, e - b),
+                        std::span(ty).subspan(b, e - b), {}, std::span(fr).subspan(b, e - b),
+                        std::span(fi).subspan(b, e - b));
       }
     });
   };
@@ -345,9 +359,10 @@ int main(int argc, char** argv) {
     const double t = time_pairs(near);
     std::printf(
         "centre tree, leaf %d: %zu cells, M2L pairs %zu, near circle pairs %zu (%.1f a "
-        "particle), %.2e target-terms: series %.3f ms (%.2f of the product)\n",
+        "particle), %.2e target-terms: series %.3f ms (%.2f of the product), by fmm::m2p "
+        "%.3f ms\n",
         leaf, tree.cells.size(), lists.m2l.items.size(), pairs, double(pairs) / double(M),
-        double(targets_terms), 1e3 * t, t / t_product);
+        double(targets_terms), 1e3 * t, t / t_product, 1e3 * time_pairs_library(near));
   }
   return 0;
 }

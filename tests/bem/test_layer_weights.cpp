@@ -6,7 +6,9 @@
 #include <cmath>
 #include <mrfluid/bem/gauss_legendre.hpp>
 #include <mrfluid/bem/layer_weights.hpp>
+#include <mrfluid/fmm/expansions.hpp>
 #include <numbers>
+#include <random>
 #include <vector>
 
 using namespace mrf::bem;
@@ -76,6 +78,45 @@ TEST_CASE("circle_weights: exact multipole and local expansions of the interpola
       CHECK(pot[j] == doctest::Approx(ref.pot).epsilon(1e-10).scale(1));
       CHECK(std::abs(grad[j] - ref.grad) < 1e-9);
     }
+  }
+}
+
+TEST_CASE("circle_weights: the nodes' own multipole, cut at n/2 with the last term halved") {
+  // The interpolant's single layer outside the circle is the point multipole of its nodes
+  // (charges ds u / 2 pi) about the centre, terms 0..n/2 with the n/2-th halved: the
+  // point sum's higher terms are aliases. fmm::m2p of it is then the exact near field.
+  const complex c(0.3, -0.7);
+  const double R = 1.3, theta0 = 0.4;
+  std::mt19937_64 rng(9);
+  std::uniform_real_distribution<double> U(-1, 1);
+  for (int n : {8, 24, 72}) {
+    CAPTURE(n);
+    std::vector<double> x(n), y(n), q(n), u(n);
+    for (int j = 0; j < n; ++j) {
+      const complex w = c + R * std::polar(1.0, theta0 + 2 * pi * j / n);
+      x[j] = w.real(), y[j] = w.imag(), u[j] = U(rng), q[j] = R * u[j] / n;
+    }
+    const int terms = n / 2 + 1;
+    const mrf::fmm::ExpansionTables T(terms);
+    std::vector<complex> a(terms);
+    mrf::fmm::p2m(T, {x, y, q, {}, {}}, c.real(), c.imag(), R, a);
+    a[n / 2] *= 0.5;
+    for (double r : {5.0, 1.5, 1.05, 1.01, 1.001})
+      for (double phi : {0.1, 2.0, 4.0}) {
+        CAPTURE(r);
+        const complex z = c + r * R * std::polar(1.0, phi);
+        std::vector<double> pw(n);
+        std::vector<complex> gw(n);
+        circle_weights(c, R, theta0, n, z, -1, pw, gw);
+        double pot = 0;
+        complex grad = 0;
+        for (int j = 0; j < n; ++j) pot += pw[j] * u[j], grad += gw[j] * u[j];
+        std::vector<double> tx = {z.real()}, ty = {z.imag()}, mp(1, 0.0), mx(1, 0.0), my(1, 0.0);
+        mrf::fmm::m2p(T, a, terms, c.real(), c.imag(), R, tx, ty, mp, mx, my);
+        const double scale = std::abs(grad) + 1e-3;
+        CHECK(std::abs(mp[0] - pot) <= 1e-13 * (std::abs(pot) + 1));
+        CHECK(std::abs(complex(mx[0], my[0]) - grad) <= 1e-12 * scale);
+      }
   }
 }
 

@@ -272,3 +272,64 @@ TEST_CASE("m2l_gather equals the sum of single m2l translations") {
     for (int l = 1; l < p; ++l) CHECK(std::abs(got[l] - ref[l]) <= 1e-13 * scale);
   }
 }
+
+TEST_CASE("m2p equals the multipole expansion summed one target at a time and the direct sum") {
+  // Every count of 8-lane vectors, padded or not, more than one batch of 32, and cut
+  // series; then the whole series against the sources' direct sum.
+  const int p = 30;
+  ExpansionTables T(p);
+  const double cx = 0.3, cy = -0.1, s = 0.25;
+  const Cloud src = disk(50, cx, cy, s, 6);
+  std::vector<complex> a(p);
+  p2m(T, {src.x, src.y, src.q, {}, {}}, cx, cy, s, a);
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> U(-1, 1);
+  for (std::size_t n : {1, 7, 8, 9, 16, 25, 32, 33, 40, 70}) {
+    for (int terms : {1, 2, 9, 30}) {
+      CAPTURE(n);
+      CAPTURE(terms);
+      std::vector<double> tx(n), ty(n), u(n, 1.0), gx(n, 2.0), gy(n, 3.0);
+      for (std::size_t i = 0; i < n; ++i) {
+        const double r = s * (2 + 0.5 * U(rng)), phi = 3.2 * U(rng);  // outside the disc
+        tx[i] = cx + r * std::cos(phi), ty[i] = cy + r * std::sin(phi);
+      }
+      m2p(T, a, terms, cx, cy, s, tx, ty, u, gx, gy);
+      for (std::size_t i = 0; i < n; ++i) {
+        // F = a_0 log(z - c) + sum_k a_k zeta^k and F' = -(1/(z - c)) sum_k k a_k zeta^k
+        // + a_0 / (z - c), one term at a time, added to what the outputs held.
+        const complex w = complex(tx[i], ty[i]) - complex(cx, cy), zeta = s / w;
+        complex F = a[0] * std::log(w), dF = a[0] / w, pw = 1.0;
+        for (int k = 1; k < terms; ++k) {
+          pw *= zeta;
+          F += a[k] * pw;
+          dF -= double(k) * a[k] * pw / w;
+        }
+        const double scale = 1 + std::abs(dF);
+        CHECK(std::abs(u[i] - 1.0 - F.real()) <= 1e-13 * (1 + std::abs(F)));
+        CHECK(std::abs(gx[i] - 2.0 - dF.real()) <= 1e-13 * scale);
+        CHECK(std::abs(gy[i] - 3.0 + dF.imag()) <= 1e-13 * scale);
+      }
+      // The gradient alone: the same F' by the one chain.
+      std::vector<double> hx(n, 2.0), hy(n, 3.0);
+      m2p(T, a, terms, cx, cy, s, tx, ty, {}, hx, hy);
+      for (std::size_t i = 0; i < n; ++i) {
+        CHECK(std::abs(hx[i] - gx[i]) <= 1e-13 * (1 + std::abs(gx[i])));
+        CHECK(std::abs(hy[i] - gy[i]) <= 1e-13 * (1 + std::abs(gy[i])));
+      }
+    }
+  }
+  // Far enough (ratio s / |z - c| <= 1/3) the 30 terms are the sources' field to
+  // round-off: 3^-30 ~ 5e-15 of it.
+  const Cloud tgt = disk(40, cx + 6 * s, cy - 2 * s, s, 8);
+  std::vector<double> ur, u(40, 0.0), gx(40, 0.0), gy(40, 0.0);
+  std::vector<complex> gr;
+  reference(src, true, false, tgt, ur, gr);
+  m2p(T, a, p, cx, cy, s, tgt.x, tgt.y, u, gx, gy);
+  double err = 0, gerr = 0;
+  for (std::size_t i = 0; i < 40; ++i) {
+    err = std::max(err, std::abs(u[i] - ur[i]));
+    gerr = std::max(gerr, std::abs(complex(gx[i], gy[i]) - gr[i]));
+  }
+  CHECK(err <= 1e-13 * max_abs(ur));
+  CHECK(gerr <= 1e-13 * max_abs(gr));
+}
