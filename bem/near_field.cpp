@@ -70,8 +70,12 @@ double near_cell(const BoundaryMesh& mesh, double eps) {
   return cell > 0 ? cell : 1.0;
 }
 
+double near_reach(const Element& e, double eps) {
+  return zone(e, eps).reach;
+}
+
 NearLists find_near(const BoundaryMesh& mesh, std::span<const complex> targets, double eps,
-                    bool targets_are_nodes, const CellGrid* given) {
+                    bool targets_are_nodes, const CellGrid* given, bool without_circles) {
   const std::size_t ne = mesh.elements.size(), nt = targets.size();
   // Each element's hits are ordered by element in the lists below, whatever order the
   // grid finds them in, so any grid over the targets gives the same lists.
@@ -81,6 +85,7 @@ NearLists find_near(const BoundaryMesh& mesh, std::span<const complex> targets, 
   std::vector<std::vector<std::uint32_t>> hits(ne);
   tbb::parallel_for(std::size_t{0}, ne, [&](std::size_t i) {
     const Element& e = mesh.elements[i];
+    if (without_circles && e.kind == Element::Kind::circle) return;
     const Zone zn = zone(e, eps);
     const NearTest is_near(e, eps);
     // A straight double layer has no potential on its own line (the kernel nu.(z - w)

@@ -29,8 +29,13 @@ struct NearLists {
 /// `grid`, if given, is a CellGrid over `targets` (any cell size: the lists are the same)
 /// searched instead of one built for the call, so that searches at two accuracies over
 /// the same nodes build one grid.
+/// `without_circles`: leave out every circle element (their near field is exact in the
+/// FMM, FmmCircles), own circles included.
 NearLists find_near(const BoundaryMesh& mesh, std::span<const complex> targets, double eps,
-                    bool targets_are_nodes, const CellGrid* grid = nullptr);
+                    bool targets_are_nodes, const CellGrid* grid = nullptr,
+                    bool without_circles = false);
+/// How far from its centre element e's point rule errs by more than eps (its near zone).
+double near_reach(const Element& e, double eps);
 /// The cell side find_near's own grid would have at accuracy `eps`.
 double near_cell(const BoundaryMesh& mesh, double eps);
 

@@ -41,10 +41,19 @@ constexpr double inv_2pi = 0.5 / std::numbers::pi;
 // the plan holds it. Nodes that jumped (a particle's resolution changed, so every
 // later node's index shifted) would leave a tree of wide cells behind them.
 bool can_move(const FmmEvaluator* plan, fmm::PointsView points, double eps,
-              const std::shared_ptr<engine::Scheduler>& scheduler, double shift) {
+              const std::shared_ptr<engine::Scheduler>& scheduler, double shift,
+              const FmmCircles& circles) {
   if (!plan || !(shift >= 0) || plan->scheduler() != scheduler || !plan->tree().self ||
-      plan->n_sources() != points.size())
+      plan->n_sources() != points.size() || plan->tree().groups.size() != circles.size())
     return false;
+  // The same circles, node for node (a particle whose resolution changed moves the rest).
+  const fmm::Quadtree& tree = plan->tree();
+  for (std::size_t k = 0; k < circles.size(); ++k) {
+    const fmm::TreeGroup& G = tree.groups[k];
+    if (std::uint32_t(G.src_end - G.src_begin) != circles.begin[k + 1] - circles.begin[k] ||
+        std::uint32_t(tree.src_index[std::size_t(G.src_begin)]) != circles.begin[k])
+      return false;
+  }
   const fmm::Parameters a = plan->parameters(), b = fmm::parameters_for(eps);
   if (a.order < b.order || a.leaf_size != b.leaf_size || a.theta != b.theta) return false;
   const fmm::Quadtree& t = plan->tree();
@@ -74,6 +83,15 @@ struct Solver::Impl {
   std::vector<Vec2> nodes, normals;  // the same, for the public accessors
   std::shared_ptr<FmmEvaluator> fmm;
   bool moved_fmm = false, kept_lists = false;
+  // The particles as circles of the FMM (SolverOptions::circle_series): each circle's
+  // nodes, centre, radius and the zone where its nodes as points are not accurate.
+  bool circles_in_fmm = false;
+  std::vector<std::uint32_t> circle_begin;
+  std::vector<double> circle_x, circle_y, circle_r, circle_zone;
+  FmmCircles fmm_circles() const {
+    return {circle_begin, circle_x, circle_y, circle_r, circle_zone};
+  }
+  void set_up_circles();
   std::optional<CellGrid> node_grid;  // over mesh.z, for both near searches
   NearLists near;
   NearMatrix near_matrix;
@@ -163,9 +181,17 @@ struct Solver::Impl {
   // completion below.
   void particle_rows(std::size_t k, std::span<const double> u, std::span<double> out) const {
     const std::size_t b = mesh.particle_begin[k], e = mesh.particle_begin[k + 1];
+    // With the circles in the FMM a particle's own nodes are not in its sums: on a circle
+    // the normal derivative of the single layer is (1 / 4 pi R) times its integral at
+    // every node (SPEC §2.1, K' of a circle is half the mean).
+    double own = 0;
+    if (circles_in_fmm) {
+      for (std::size_t t = b; t < e; ++t) own += mesh.ds[t] * u[t];
+      own /= 4 * std::numbers::pi * circle_r[k];
+    }
     for (std::size_t t = b; t < e; ++t)
-      out[t] =
-          u[t] - 2 * mesh.contrast[t] * ((std::conj(mesh.nu[t]) * grad[t]).real() + near_part[t]);
+      out[t] = u[t] - 2 * mesh.contrast[t] *
+                          ((std::conj(mesh.nu[t]) * grad[t]).real() + near_part[t] + own);
     if (options.mean_completion) add_mean_completion(k, u, out);
   }
 
@@ -205,6 +231,31 @@ struct Solver::Impl {
   void observables(SolveResult& r);
 };
 
+void Solver::Impl::set_up_circles() {
+  const std::size_t M = problem.particles.size();
+  circles_in_fmm = options.circle_series && options.discretization == Discretization::fourier &&
+                   !(options.cluster_gap > 0) && M > 0;
+  for (std::size_t k = 0; k < M && circles_in_fmm; ++k) {
+    const std::size_t b = mesh.particle_begin[k], e = mesh.particle_begin[k + 1];
+    const Element& el = mesh.elements[mesh.element_of_node[b]];
+    circles_in_fmm = el.kind == Element::Kind::circle && el.begin == b && el.count == e - b &&
+                     el.count % 2 == 0 && el.count >= 2;
+  }
+  circle_begin.clear(), circle_x.clear(), circle_y.clear(), circle_r.clear(), circle_zone.clear();
+  if (!circles_in_fmm) return;
+  // The zone of the observables' wider near field: outside it the nodes as points are as
+  // accurate as the point sums the near matrix left uncorrected before.
+  const double eps_zone = std::pow(eps_near, 1.5);
+  for (std::size_t k = 0; k < M; ++k) {
+    const Element& el = mesh.elements[mesh.element_of_node[mesh.particle_begin[k]]];
+    circle_begin.push_back(std::uint32_t(mesh.particle_begin[k]));
+    circle_x.push_back(el.c.real()), circle_y.push_back(el.c.imag());
+    circle_r.push_back(el.radius);
+    circle_zone.push_back(near_reach(el, eps_zone));
+  }
+  circle_begin.push_back(std::uint32_t(mesh.particle_begin[M]));
+}
+
 Solver::Solver(const Problem& problem, SolverOptions options) : impl_(std::make_unique<Impl>()) {
   validate(problem);
   if (!(options.accuracy > 0 && options.accuracy < 1))
@@ -237,6 +288,7 @@ Solver::Solver(const Problem& problem, SolverOptions options) : impl_(std::make_
     });
     m.charge.assign(n, 0.0), m.pot.assign(n, 0.0);
     m.dipole.assign(n, 0.0), m.grad.assign(n, 0.0);
+    m.set_up_circles();
     m.setup.discretize = seconds_since(t0);
     // The FMM plan and the near field depend on the nodes alone, not on each other: built
     // side by side, the near field's parallel loops fill the cores where the tree and
@@ -245,11 +297,16 @@ Solver::Solver(const Problem& problem, SolverOptions options) : impl_(std::make_
         [&] {
           const auto t1 = clock::now();
           const fmm::PointsView points{m.x, m.y};
+          const FmmCircles circles = m.fmm_circles();
           if (can_move(options.reuse_fmm.get(), points, m.eps_fmm, m.scheduler,
-                       options.fmm_reuse_shift * mean_radius(problem))) {
+                       options.fmm_reuse_shift * mean_radius(problem), circles)) {
             m.fmm = options.reuse_fmm;
             m.moved_fmm = true;
-            m.kept_lists = m.fmm->move_points(points);
+            m.kept_lists =
+                m.circles_in_fmm ? m.fmm->move_points(points, circles) : m.fmm->move_points(points);
+          } else if (m.circles_in_fmm) {
+            m.fmm = std::make_shared<FmmEvaluator>(FmmEvaluator::OnCircles{}, m.scheduler, points,
+                                                   circles, FmmOptions{.eps = m.eps_fmm});
           } else {
             m.fmm = std::make_shared<FmmEvaluator>(m.scheduler, points, fmm::PointsView{},
                                                    FmmOptions{.eps = m.eps_fmm});
@@ -260,7 +317,7 @@ Solver::Solver(const Problem& problem, SolverOptions options) : impl_(std::make_
         [&] {
           auto t1 = clock::now();
           m.node_grid.emplace(m.mesh.z, near_cell(m.mesh, m.eps_near));
-          m.near = find_near(m.mesh, m.mesh.z, m.eps_near, true, &*m.node_grid);
+          m.near = find_near(m.mesh, m.mesh.z, m.eps_near, true, &*m.node_grid, m.circles_in_fmm);
           near_search = seconds_since(t1);
           t1 = clock::now();
           m.near_matrix = assemble_near_matrix(m.mesh, m.near);
@@ -418,7 +475,8 @@ void Solver::Impl::observables(SolveResult& r) {
   // matvec's own zone moved the forces by 1-2 % of the accuracy (1024 chained particles
   // at 1e-3, 1024 random at 1e-4); eps_near^1.5 by 1e-5 of it against the eps_near^2 used
   // before, for fewer near pairs to correct (perf/RESULTS.md).
-  const NearLists near_obs = find_near(mesh, mesh.z, std::pow(eps_near, 1.5), true, &*node_grid);
+  const NearLists near_obs =
+      find_near(mesh, mesh.z, std::pow(eps_near, 1.5), true, &*node_grid, circles_in_fmm);
   // "Exact minus point sum" of element el at node t, applied to the densities (another
   // particle's circle seen from outside in closed form: correction_weights).
   auto correction = [&](const Element& el, std::size_t t, double* p, complex& g,
@@ -445,7 +503,7 @@ void Solver::Impl::observables(SolveResult& r) {
   std::vector<CircleSeries> series(mesh.elements.size());
   tbb::parallel_for(std::size_t{0}, mesh.elements.size(), [&](std::size_t ei) {
     const Element& el = mesh.elements[ei];
-    if (el.kind == Element::Kind::circle && el.count % 2 == 0 && el.count >= 2)
+    if (el.kind == Element::Kind::circle && el.count % 2 == 0 && el.count >= 2 && !circles_in_fmm)
       series[ei] = circle_series({density.data() + el.begin, el.count}, mesh.nu[el.begin]);
   });
   std::vector<complex> g_other(np), g_plus(np);
@@ -460,8 +518,9 @@ void Solver::Impl::observables(SolveResult& r) {
     const std::span<const complex> own_nu(mesh.nu.data() + b, nk);
     const std::span<const double> own_eta(density.data() + b, nk);
     // The FMM's point sum of the particle's own nodes, to be removed: equispaced nodes
-    // with equal weights in both discretizations, so in closed form.
-    circle_point_self_sum(own_nu, own_eta, own_points);
+    // with equal weights in both discretizations, so in closed form. With the circles in
+    // the FMM there is none.
+    if (!circles_in_fmm) circle_point_self_sum(own_nu, own_eta, own_points);
     // Both discretizations put equispaced nodes on the circle (arc midpoints for the
     // panels), so the own principal-value field is the spectral one of the nodal values.
     const Element& first = mesh.elements[mesh.element_of_node[b]];

@@ -90,6 +90,12 @@ struct SolverOptions {
   /// to accuracy eps / r, with fewer expansion terms on the same tree; the final
   /// residual and the observables use the full accuracy. Off only to measure it.
   bool relax_products = true;
+  /// The particles' near field from each circle's exact series inside the FMM
+  /// (FmmCircles): the interpolant's exact integral wherever another particle is close,
+  /// so the near matrix keeps only the walls' corrections. Used with the Fourier
+  /// discretization and no cluster preconditioner; false: the nodes as point sources
+  /// plus the near matrix's corrections (the path before 2026-12-25), to compare.
+  bool circle_series = true;
   /// Also compute the second, independent formulas of SPEC §3.1-3.2: forces_stress and
   /// mu_eff_flux. They cross-check a solve but cost an FMM evaluation and the wall
   /// quadrature (a fifth of a dynamics solve); a time stepper that needs only the forces

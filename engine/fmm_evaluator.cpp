@@ -62,6 +62,35 @@ struct FmmEvaluator::Plan {
 
   engine::FmmGroups groups;
 
+  // Circles (FmmCircles; the tree's source groups, in the caller's circle order): radius,
+  // series terms (n/2 + 1) and where each circle's series is kept; the circles of each
+  // leaf, [leaf_circles[2c], leaf_circles[2c + 1]) of circle_order; and each leaf's free
+  // sources (on no circle) as runs, [free_offset[2c], free_offset[2c + 1]) of free_runs.
+  std::vector<double> circle_radius;
+  std::vector<int> circle_terms;
+  std::vector<std::size_t> series_at;
+  std::vector<std::int32_t> circle_order, leaf_circles;
+  std::vector<std::uint32_t> free_offset;
+  std::vector<fmm::SourceRange> free_runs;
+  std::vector<std::unique_ptr<fmm::ExpansionTables>> series_tables;  // by terms
+  engine::detail::Buffer<complex> series;
+  double eps = 0, eval_eps = 0;  // the plan's accuracy, and this evaluation's
+  bool on_circles() const { return !tree.groups.empty(); }
+  std::span<complex> series_of(std::int32_t k) {
+    return {series.data() + series_at[k], static_cast<std::size_t>(circle_terms[k])};
+  }
+  // Calls f(run) for the sources of leaf s that lie on no circle, in tree order.
+  template <class F>
+  void free_sources(std::int32_t s, F&& f) const {
+    const fmm::Cell& cell = tree.cells[s];
+    if (!on_circles()) {
+      f(fmm::SourceRange{std::uint32_t(cell.src_begin), std::uint32_t(cell.src_end)});
+      return;
+    }
+    for (std::uint32_t k = free_offset[2 * s]; k < free_offset[2 * s + 1]; ++k) f(free_runs[k]);
+  }
+  void set_up_circles(const FmmCircles& circles);
+
   // Per evaluation, in tree order.
   std::vector<double> charge, dipole_x, dipole_y;
   bool has_charge = false, has_dipole = false;
@@ -109,13 +138,14 @@ struct FmmEvaluator::Plan {
       bool open = false;
       for (const std::int32_t* s = lists.p2p.begin(c); s != lists.p2p.end(c); ++s) {
         if (kind_of(*s) != kind) continue;
-        const fmm::Cell& src = tree.cells[*s];
-        if (open && run.end == std::uint32_t(src.src_begin)) {
-          run.end = std::uint32_t(src.src_end);
-          continue;
-        }
-        if (open) f(kind, run);
-        run = {std::uint32_t(src.src_begin), std::uint32_t(src.src_end)}, open = true;
+        free_sources(*s, [&](fmm::SourceRange src) {
+          if (open && run.end == src.begin) {
+            run.end = src.end;
+            return;
+          }
+          if (open) f(kind, run);
+          run = src, open = true;
+        });
       }
       if (open) f(kind, run);
     }
@@ -178,6 +208,27 @@ struct FmmEvaluator::Plan {
     if (!(kind & with_charge)) src.charge = {};
     if (!(kind & with_dipole)) src.dipole_x = src.dipole_y = {};
     fmm::p2m(*tables, src, cell.cx, cell.cy, cell.half, a);
+    if (on_circles()) circle_series(c);
+  }
+  // Each circle's own multipole about its centre at n/2 + 1 terms, the last halved: the
+  // exact field of the interpolant of its charges (FmmCircles).
+  void circle_series(std::int32_t c) {
+    for (std::int32_t i = leaf_circles[2 * c]; i < leaf_circles[2 * c + 1]; ++i) {
+      const std::int32_t k = circle_order[i];
+      const fmm::TreeGroup& G = tree.groups[k];
+      auto a = series_of(k);
+      std::fill(a.begin(), a.end(), complex(0));
+      if (!has_charge || G.src_end <= G.src_begin) continue;
+      const auto b = static_cast<std::size_t>(G.src_begin);
+      const auto n = static_cast<std::size_t>(G.src_end - G.src_begin);
+      const fmm::SourceBlock src{std::span(tree.src_x).subspan(b, n),
+                                 std::span(tree.src_y).subspan(b, n),
+                                 std::span(charge).subspan(b, n),
+                                 {},
+                                 {}};
+      fmm::p2m(*series_tables[std::size_t(circle_terms[k])], src, G.x, G.y, circle_radius[k], a);
+      a.back() *= 0.5;
+    }
   }
   void m2m(std::int32_t c) {
     const fmm::Cell& cell = tree.cells[c];
@@ -255,45 +306,90 @@ struct FmmEvaluator::Plan {
         [&](std::uint8_t kind, fmm::SourceRange run) { ranges[kind].push_back(run); });
     for (std::uint8_t kind = 1; kind < 4; ++kind) run_kind(kind, ranges[kind]);
   }
+  // Calls f(i, m, want) for the runs [i, i + m) of leaf c's targets [b, b + n) that want
+  // the same outputs (a leaf where a wall meets particles holds both kinds).
+  template <class F>
+  void output_runs(std::size_t b, std::size_t n, std::uint8_t leaf, F&& f) const {
+    for (std::size_t i = b, j; i < b + n; i = j) {
+      const std::uint8_t want = leaf & mixed_outputs ? outputs_of(i) : leaf;
+      j = leaf & mixed_outputs ? i + 1 : b + n;
+      while (j < b + n && outputs_of(j) == want) ++j;
+      if (want) f(i, j - i, want);
+    }
+  }
   void p2p(std::int32_t c) {
     const std::uint8_t leaf =
         leaf_outputs.empty() ? potential_output | gradient_output : leaf_outputs[c];
+    point_p2p(c, leaf);
+    if (on_circles()) near_circles(c, leaf);
+  }
+  // The circles of leaf c's near leaves by their series (fmm::m2p), each cut to the
+  // terms the evaluation's accuracy needs at the leaf's nearest target; a circle's own
+  // nodes are skipped.
+  void near_circles(std::int32_t c, std::uint8_t leaf) {
+    const fmm::Cell& T = tree.cells[c];
+    const auto& tx = tree.target_x();
+    const auto& ty = tree.target_y();
+    for (const std::int32_t* s = lists.p2p.begin(c); s != lists.p2p.end(c); ++s)
+      for (std::int32_t i = leaf_circles[2 * *s]; i < leaf_circles[2 * *s + 1]; ++i) {
+        const std::int32_t k = circle_order[i];
+        const fmm::TreeGroup& G = tree.groups[k];
+        const double R = circle_radius[k];
+        int terms = circle_terms[k];
+        const double gap = std::hypot(G.x - T.cx, G.y - T.cy) - T.tgt_radius;
+        if (gap > R) terms = std::min(terms, fmm::order_for(eval_eps, R / gap) + 1);
+        auto apply = [&](std::size_t b, std::size_t n) {
+          output_runs(b, n, leaf, [&](std::size_t j, std::size_t m, std::uint8_t want) {
+            fmm::m2p(*series_tables[std::size_t(circle_terms[k])], series_of(k), terms, G.x, G.y, R,
+                     std::span(tx).subspan(j, m), std::span(ty).subspan(j, m),
+                     want & potential_output ? std::span<double>(pot).subspan(j, m)
+                                             : std::span<double>{},
+                     std::span<double>(gx).subspan(j, m), std::span<double>(gy).subspan(j, m));
+          });
+        };
+        const auto tb = static_cast<std::size_t>(T.tgt_begin),
+                   te = static_cast<std::size_t>(T.tgt_end);
+        if (*s == c) {  // the circle's own nodes are targets of this leaf: not them
+          apply(tb, static_cast<std::size_t>(G.src_begin) - tb);
+          apply(static_cast<std::size_t>(G.src_end), te - static_cast<std::size_t>(G.src_end));
+        } else {
+          apply(tb, te - tb);
+        }
+      }
+  }
+  void point_p2p(std::int32_t c, std::uint8_t leaf) {
     if (leaf == gradient_output) return p2p_in_place(c);
     thread_local NearBlock blocks[4];
     for (auto& b : blocks) b.clear();
-    auto append = [](std::vector<double>& to, const std::vector<double>& from, const fmm::Cell& s) {
-      to.insert(to.end(), from.begin() + s.src_begin, from.begin() + s.src_end);
+    auto append = [](std::vector<double>& to, const std::vector<double>& from, fmm::SourceRange r) {
+      to.insert(to.end(), from.begin() + r.begin, from.begin() + r.end);
     };
     for (const std::int32_t* s = lists.p2p.begin(c); s != lists.p2p.end(c); ++s) {
       const std::uint8_t kind = leaf_strengths[*s];
       if (kind == 0) continue;
       NearBlock& blk = blocks[kind];
-      const fmm::Cell& src = tree.cells[*s];
-      append(blk.x, tree.src_x, src);
-      append(blk.y, tree.src_y, src);
-      if (kind & with_charge) append(blk.q, charge, src);
-      if (kind & with_dipole) {
-        append(blk.dx, dipole_x, src);
-        append(blk.dy, dipole_y, src);
-      }
+      free_sources(*s, [&](fmm::SourceRange r) {
+        append(blk.x, tree.src_x, r);
+        append(blk.y, tree.src_y, r);
+        if (kind & with_charge) append(blk.q, charge, r);
+        if (kind & with_dipole) {
+          append(blk.dx, dipole_x, r);
+          append(blk.dy, dipole_y, r);
+        }
+      });
     }
     const auto [b, n] = cleared_targets(c);
-    // Targets in runs that want the same outputs (a leaf where a wall meets particles
-    // holds both kinds), each run with the kernel that computes only those.
-    for (std::size_t i = b, j; i < b + n; i = j) {
-      const std::uint8_t want = leaf & mixed_outputs ? outputs_of(i) : leaf;
-      j = leaf & mixed_outputs ? i + 1 : b + n;
-      while (j < b + n && outputs_of(j) == want) ++j;
-      const std::size_t m = j - i;
+    // Each run of targets with the kernel that computes only what it wants.
+    output_runs(b, n, leaf, [&](std::size_t i, std::size_t m, std::uint8_t want) {
       const auto some = [&](auto& v, std::uint8_t bit) {
         return want & bit ? std::span<double>(v).subspan(i, m) : std::span<double>{};
       };
       for (const NearBlock& blk : blocks)
-        if (!blk.x.empty() && want)
+        if (!blk.x.empty())
           fmm::p2p({blk.x, blk.y, blk.q, blk.dx, blk.dy}, std::span(tree.target_x()).subspan(i, m),
                    std::span(tree.target_y()).subspan(i, m), some(pot, potential_output),
                    some(gx, gradient_output), some(gy, gradient_output));
-    }
+    });
   }
   void l2p(std::int32_t c) {
     const fmm::Cell& cell = tree.cells[c];
@@ -329,11 +425,31 @@ FmmEvaluator::FmmEvaluator(fmm::PointsView sources, fmm::PointsView targets, Fmm
 FmmEvaluator::FmmEvaluator(std::shared_ptr<engine::Scheduler> scheduler, fmm::PointsView sources,
                            fmm::PointsView targets, FmmOptions options)
     : plan_(std::make_unique<Plan>()) {
+  plan_->scheduler = std::move(scheduler);
+  build_plan(sources, targets, {}, options);
+}
+
+FmmEvaluator::FmmEvaluator(OnCircles, std::shared_ptr<engine::Scheduler> scheduler,
+                           fmm::PointsView sources, const FmmCircles& circles, FmmOptions options)
+    : plan_(std::make_unique<Plan>()) {
+  plan_->scheduler = std::move(scheduler);
+  build_plan(sources, {}, circles, options);
+}
+
+namespace {
+// The circles as the tree's source groups: key point the centre.
+fmm::SourceGroups groups_of(const FmmCircles& c) {
+  return {c.begin, c.x, c.y, c.zone};
+}
+}  // namespace
+
+void FmmEvaluator::build_plan(fmm::PointsView sources, fmm::PointsView targets,
+                              const FmmCircles& circles, const FmmOptions& options) {
   Plan& P = *plan_;
   if (!(options.eps > 0) || !std::isfinite(options.eps))
     throw std::invalid_argument("fmm: eps must be a positive number, got " +
                                 std::to_string(options.eps));
-  P.scheduler = std::move(scheduler);
+  P.eps = P.eval_eps = options.eps;
   P.prm = fmm::parameters_for(options.eps);
   if (options.order > 0) P.prm.order = options.order;
   if (options.leaf_size > 0) P.prm.leaf_size = options.leaf_size;
@@ -342,13 +458,14 @@ FmmEvaluator::FmmEvaluator(std::shared_ptr<engine::Scheduler> scheduler, fmm::Po
   P.cells_per_task = options.cells_per_task > 0 ? options.cells_per_task : default_cells_per_task;
   P.scheduler->execute([&] {
     auto t0 = Clock::now();
-    P.tree = fmm::build_quadtree(sources, targets, P.prm.leaf_size);
+    P.tree = fmm::build_quadtree(sources, targets, P.prm.leaf_size, groups_of(circles));
     P.times.tree = seconds_since(t0);
     t0 = Clock::now();
     P.lists = fmm::build_interaction_lists(P.tree, P.prm.theta);
     P.times.lists = seconds_since(t0);
   });
   const auto t0 = Clock::now();
+  if (circles.size() > 0) P.set_up_circles(circles);
   P.tables_of_order.resize(static_cast<std::size_t>(P.prm.order) + 1);
   P.tables_of_order.back() = std::make_unique<fmm::ExpansionTables>(P.prm.order);
   P.tables = P.tables_of_order.back().get();
@@ -364,6 +481,69 @@ FmmEvaluator::FmmEvaluator(std::shared_ptr<engine::Scheduler> scheduler, fmm::Po
   P.times.graph = seconds_since(t0);
 }
 
+void FmmEvaluator::Plan::set_up_circles(const FmmCircles& circles) {
+  const std::size_t nc = circles.size();
+  if (circles.radius.size() != nc)
+    throw std::invalid_argument("fmm: " + std::to_string(nc) + " circles need as many radii");
+  circle_radius.assign(circles.radius.begin(), circles.radius.end());
+  circle_terms.resize(nc);
+  series_at.assign(nc + 1, 0);
+  for (std::size_t k = 0; k < nc; ++k) {
+    const std::uint32_t n = circles.begin[k + 1] - circles.begin[k];
+    if (n < 2 || n % 2 != 0 || n > 1022 || !(circle_radius[k] > 0))
+      throw std::invalid_argument("fmm: circle " + std::to_string(k) + " has " + std::to_string(n) +
+                                  " sources and radius " + std::to_string(circle_radius[k]) +
+                                  "; a circle needs an even number of them, 2 to 1022, and a "
+                                  "radius > 0");
+    circle_terms[k] = int(n / 2 + 1);
+    series_at[k + 1] = series_at[k] + std::size_t(circle_terms[k]);
+  }
+  series.assign(series_at.back());
+  series_tables.resize(512);
+  for (int t : circle_terms)
+    if (!series_tables[std::size_t(t)])
+      series_tables[std::size_t(t)] = std::make_unique<fmm::ExpansionTables>(t);
+  // The circles by their place in the tree, and each leaf's share of them and of the
+  // free sources.
+  circle_order.resize(nc);
+  for (std::size_t k = 0; k < nc; ++k) circle_order[k] = std::int32_t(k);
+  std::stable_sort(circle_order.begin(), circle_order.end(), [&](std::int32_t a, std::int32_t b) {
+    return tree.groups[a].src_begin < tree.groups[b].src_begin;
+  });
+  const std::size_t ncell = tree.cells.size();
+  leaf_circles.assign(2 * ncell, 0);
+  free_offset.assign(2 * ncell, 0);
+  free_runs.clear();
+  for (std::size_t c = 0; c < ncell; ++c) {
+    const fmm::Cell& cell = tree.cells[c];
+    free_offset[2 * c] = free_offset[2 * c + 1] = std::uint32_t(free_runs.size());
+    if (!cell.is_leaf()) continue;
+    auto next =
+        std::int32_t(std::lower_bound(circle_order.begin(), circle_order.end(), cell.src_begin,
+                                      [&](std::int32_t k, std::int32_t at) {
+                                        return tree.groups[k].src_begin < at;
+                                      }) -
+                     circle_order.begin());
+    leaf_circles[2 * c] = next;
+    // Circles are contiguous runs of the tree's arrays; what lies between them is free.
+    std::int32_t at = cell.src_begin;
+    while (at < cell.src_end) {
+      const std::int32_t g = tree.group_of[at];
+      if (g >= 0) {
+        at = tree.groups[g].src_end;
+        ++next;
+        continue;
+      }
+      std::int32_t end = at;
+      while (end < cell.src_end && tree.group_of[end] < 0) ++end;
+      free_runs.push_back({std::uint32_t(at), std::uint32_t(end)});
+      at = end;
+    }
+    leaf_circles[2 * c + 1] = next;
+    free_offset[2 * c + 1] = std::uint32_t(free_runs.size());
+  }
+}
+
 void FmmEvaluator::build_graph() {
   Plan& P = *plan_;
   P.groups = engine::make_fmm_groups(P.tree, P.cells_per_task);
@@ -374,12 +554,33 @@ void FmmEvaluator::build_graph() {
 }
 
 bool FmmEvaluator::move_points(fmm::PointsView sources, fmm::PointsView targets) {
+  return move_plan(sources, targets, {});
+}
+
+bool FmmEvaluator::move_points(fmm::PointsView sources, const FmmCircles& circles) {
+  Plan& P = *plan_;
+  if (circles.size() != P.circle_radius.size() || circles.radius.size() != circles.size())
+    throw std::invalid_argument("fmm: move_points needs the plan's " +
+                                std::to_string(P.circle_radius.size()) + " circles, got " +
+                                std::to_string(circles.size()));
+  for (std::size_t k = 0; k < circles.size(); ++k)
+    if (circles.begin[k + 1] - circles.begin[k] != std::uint32_t(2 * (P.circle_terms[k] - 1)) ||
+        !(circles.radius[k] > 0))
+      throw std::invalid_argument("fmm: move_points: circle " + std::to_string(k) +
+                                  " changed its sources or has a radius that is not > 0");
+  const bool kept = move_plan(sources, {}, circles);
+  P.circle_radius.assign(circles.radius.begin(), circles.radius.end());
+  return kept;
+}
+
+bool FmmEvaluator::move_plan(fmm::PointsView sources, fmm::PointsView targets,
+                             const FmmCircles& circles) {
   Plan& P = *plan_;
   P.times = {};
   bool kept = false;
   P.scheduler->execute([&] {
     auto t0 = Clock::now();
-    fmm::move_points(P.tree, sources, targets);
+    fmm::move_points(P.tree, sources, targets, groups_of(circles));
     P.times.tree = seconds_since(t0);
     t0 = Clock::now();
     kept = fmm::lists_still_accepted(P.tree, P.lists);
@@ -410,6 +611,11 @@ void FmmEvaluator::evaluate(fmm::StrengthsView s, std::span<double> potential,
                             std::span<complex> gradient, double eps) {
   Plan& P = *plan_;
   last_order_ = order_for(eps);
+  P.eval_eps = std::max(eps, P.eps);
+  if (P.on_circles() && !s.dipole.empty() && !P.declared)
+    throw std::invalid_argument(
+        "fmm: a plan on circles takes dipoles only where strengths_at() declares them (the "
+        "circles carry charges)");
   auto& tables = P.tables_of_order[static_cast<std::size_t>(last_order_)];
   if (!tables) tables = std::make_unique<fmm::ExpansionTables>(last_order_);
   P.tables = tables.get();
@@ -545,8 +751,12 @@ void FmmEvaluator::strengths_at(std::span<const std::uint8_t> kinds) {
   check_count("strengths_at", kinds.size(), ns, "masks");
   // The same declaration again (a solve switching its outputs) keeps what was found.
   if (P.declared && std::equal(kinds.begin(), kinds.end(), P.kinds.begin(), P.kinds.end())) return;
-  P.kinds.assign(kinds.begin(), kinds.end());
   const auto& index = P.tree.src_index;
+  for (std::size_t i = 0; i < P.tree.group_of.size(); ++i)
+    if (P.tree.group_of[i] >= 0 && (kinds[std::size_t(index[i])] & dipole_source))
+      throw std::invalid_argument("fmm: source " + std::to_string(index[i]) +
+                                  " lies on a circle, which carries charges only");
+  P.kinds.assign(kinds.begin(), kinds.end());
   P.charge_slots.clear(), P.dipole_slots.clear();
   for (std::size_t i = 0; i < ns; ++i) {
     const std::uint8_t k = kinds[static_cast<std::size_t>(index[i])];

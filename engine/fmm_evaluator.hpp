@@ -40,6 +40,24 @@ struct FmmOptions {
   int cells_per_task = 0;  ///< task granularity; 0: the measured default
 };
 
+/// Sources that sample a density on circles (a particle's nodes in a boundary-integral
+/// solve). Circle k holds the caller's sources [begin[k], begin[k+1]): an even number n of
+/// them, equally spaced on the circle of centre (x[k], y[k]) and radius radius[k], with
+/// equal weights, carrying charges only, the samples of a trigonometric polynomial of
+/// degree n/2 (the interpolant). Outside the circle its field is then exactly the
+/// nodes' own multipole cut at n/2, the last term halved (bem/layer_weights.hpp). So a
+/// circle near a target is evaluated by that series (fmm::m2p), cut where the target is
+/// far enough, instead of node by node: the interpolant's exact integral, with no near
+/// correction left to add. A circle's own nodes get nothing from it; the caller adds its
+/// principal value. zone[k] is the distance from the centre within which the nodes
+/// taken as points are not accurate enough: no M2L takes the circle's cell for targets
+/// that close (fmm::SourceGroups).
+struct FmmCircles {
+  std::span<const std::uint32_t> begin;  ///< circles + 1 offsets, ascending
+  std::span<const double> x, y, radius, zone;
+  std::size_t size() const { return begin.empty() ? 0 : begin.size() - 1; }
+};
+
 /// Seconds spent building the plan (or, after move_points, updating it), by stage.
 struct FmmSetupTimes {
   double tree = 0, lists = 0, graph = 0;
@@ -55,6 +73,11 @@ class FmmEvaluator {
   /// On a shared scheduler; `targets` empty means self-interaction.
   FmmEvaluator(std::shared_ptr<engine::Scheduler> scheduler, fmm::PointsView sources,
                fmm::PointsView targets, FmmOptions options = {});
+  /// Self-interaction of sources of which some lie on circles (FmmCircles): every
+  /// evaluation must then declare the circles' sources as charges (strengths_at).
+  struct OnCircles {};  ///< selects that constructor
+  FmmEvaluator(OnCircles, std::shared_ptr<engine::Scheduler> scheduler, fmm::PointsView sources,
+               const FmmCircles& circles, FmmOptions options = {});
   ~FmmEvaluator();
   FmmEvaluator(const FmmEvaluator&) = delete;
   FmmEvaluator& operator=(const FmmEvaluator&) = delete;
@@ -69,6 +92,9 @@ class FmmEvaluator {
   /// than a new one and evaluates more slowly. Throws std::invalid_argument on other
   /// counts or non-finite coordinates.
   bool move_points(fmm::PointsView sources, fmm::PointsView targets = {});
+  /// The same for a plan built on circles, which move with their sources (the same
+  /// circles with the same counts).
+  bool move_points(fmm::PointsView sources, const FmmCircles& circles);
 
   /// Potential and gradient (d_x u + i d_y u) at every target; either output may be
   /// empty if not wanted. Throws std::invalid_argument on sizes that do not match or
@@ -127,7 +153,10 @@ class FmmEvaluator {
   struct Plan;
 
  private:
+  void build_plan(fmm::PointsView sources, fmm::PointsView targets, const FmmCircles& circles,
+                  const FmmOptions& options);
   void build_graph();
+  bool move_plan(fmm::PointsView sources, fmm::PointsView targets, const FmmCircles& circles);
   int add_task(std::string name, bool after, std::function<void()> fn);
   std::unique_ptr<Plan> plan_;
   int last_order_ = 0;

@@ -64,12 +64,15 @@ struct FmmBlocks {
       : multipole_kind(g.block("multipole", 0).kind),
         local_kind(g.block("local", 0).kind),
         near_kind(g.block("near", 0).kind),
-        output_kind(g.block("output", 0).kind) {}
-  std::uint32_t multipole_kind, local_kind, near_kind, output_kind;
+        output_kind(g.block("output", 0).kind),
+        series_kind(g.block("series", 0).kind) {}
+  std::uint32_t multipole_kind, local_kind, near_kind, output_kind, series_kind;
   Block multipole(std::int32_t group) const { return {multipole_kind, std::uint64_t(group)}; }
   Block local(std::int32_t group) const { return {local_kind, std::uint64_t(group)}; }
   Block near(std::int32_t group) const { return {near_kind, std::uint64_t(group)}; }
   Block output(std::int32_t group) const { return {output_kind, std::uint64_t(group)}; }
+  /// The own series of the circles in a group's leaves (a tree with source groups).
+  Block series(std::int32_t group) const { return {series_kind, std::uint64_t(group)}; }
 };
 
 /// Adds the tasks of one FMM evaluation to `graph`. `kernel` must outlive the graph.
@@ -112,6 +115,17 @@ void add_fmm_passes(TaskGraph& graph, const fmm::Quadtree& tree, const fmm::Inte
         if (once(groups.group_of[*s])) out.push_back(B.multipole(groups.group_of[*s]));
     return out;
   };
+  // A tree with source groups (circles, FmmEvaluator): P2M also writes each circle's
+  // series, which the near field of the leaves around it reads.
+  const bool series = !tree.groups.empty();
+  auto near_series = [&](const FmmGroup& g) {
+    Blocks out;
+    if (!series) return out;
+    for (std::int32_t c = g.begin; c < g.end; ++c)
+      for (const std::int32_t* s = lists.p2p.begin(c); s != lists.p2p.end(c); ++s)
+        if (once(groups.group_of[*s])) out.push_back(B.series(groups.group_of[*s]));
+    return out;
+  };
   auto parent_locals = [&](const FmmGroup& g) {
     Blocks out;
     for (std::int32_t c = g.begin; c < g.end; ++c)
@@ -133,14 +147,16 @@ void add_fmm_passes(TaskGraph& graph, const fmm::Quadtree& tree, const fmm::Inte
   // clang-format off
   const PassRow table[] = {
     {"p2m", 3, leaf,         none,
-        [&](const FmmGroup&, std::int32_t g) { return Blocks{B.multipole(g)}; }, &Kernel::p2m, true},
+        [&](const FmmGroup&, std::int32_t g) {
+          return series ? Blocks{B.multipole(g), B.series(g)} : Blocks{B.multipole(g)}; },
+        &Kernel::p2m, true},
     {"m2m", 3, inner,        [&](const FmmGroup& g, std::int32_t) { return child_multipoles(g); },
         [&](const FmmGroup&, std::int32_t g) { return Blocks{B.multipole(g)}; }, &Kernel::m2m, true},
     {"m2l", 2, target,       [&](const FmmGroup& g, std::int32_t) { return source_multipoles(g); },
         [&](const FmmGroup&, std::int32_t g) { return Blocks{B.local(g)}; },     &Kernel::m2l, false},
     {"l2l", 1, child_target, [&](const FmmGroup& g, std::int32_t) { return parent_locals(g); },
         [&](const FmmGroup&, std::int32_t g) { return Blocks{B.local(g)}; },     &Kernel::l2l, false},
-    {"p2p", 0, leaf_target,  none,
+    {"p2p", 0, leaf_target,  [&](const FmmGroup& g, std::int32_t) { return near_series(g); },
         [&](const FmmGroup&, std::int32_t g) { return Blocks{B.near(g)}; },      &Kernel::p2p, false},
     {"l2p", 1, leaf_target,  [&](const FmmGroup&, std::int32_t g) { return Blocks{B.local(g), B.near(g)}; },
         [&](const FmmGroup&, std::int32_t g) { return Blocks{B.near(g), B.output(g)}; }, &Kernel::l2p, false},

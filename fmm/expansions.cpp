@@ -436,9 +436,9 @@ void m2p(const ExpansionTables& t, std::span<const complex> a, int terms, double
   constexpr std::size_t batch = 32;
   terms = std::clamp(terms, 1, t.p);
   // a_0 is the sources' total charge, real (p2m), so Re(a_0 log(z - c)) = a_0 log|z - c|.
-  detail::ComplexScratch<128> scratch;  // k â_k
+  detail::ComplexScratch<512> scratch;  // k â_k
   complex* ka = scratch.data();
-  assert(terms <= 128);
+  assert(terms <= 512);
   for (int k = 0; k < terms; ++k) ka[k] = double(k) * a[static_cast<std::size_t>(k)];
   const bool potential = !pot.empty();
   for (std::size_t first = 0; first < tx.size(); first += batch) {

@@ -66,7 +66,7 @@ void l2p(const ExpansionTables& t, std::span<const complex> local, double cx, do
 /// circle carrying the trigonometric interpolant of its n nodal values has the nodes'
 /// own multipole of order n/2 + 1 (the last term halved) as its exact single layer
 /// (bem/layer_weights.hpp), where a point sum of the nodes needs corrections near it.
-/// `terms` <= t.p cuts the series (fewer where the targets are farther). `pot` may be
+/// `terms` <= t.p (at most 512) cuts the series (fewer where the targets are farther). `pot` may be
 /// empty: the gradient alone, one Horner chain instead of two.
 void m2p(const ExpansionTables& t, std::span<const complex> multipole, int terms, double cx,
          double cy, double s, std::span<const double> tx, std::span<const double> ty,

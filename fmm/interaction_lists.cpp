@@ -52,7 +52,7 @@ InteractionLists build_interaction_lists(const Quadtree& tree, double theta) {
               if (S.n_src() == 0) continue;
               const double dx = S.cx - T.cx, dy = S.cy - T.cy;
               const double d = std::sqrt(dx * dx + dy * dy);
-              if (accepts(S.src_radius, T.tgt_radius, d, theta)) {
+              if (accepts(S, T, d, theta)) {
                 m2l[t].push_back(s);
               } else if (T.is_leaf() && S.is_leaf()) {
                 p2p[t].push_back(s);
@@ -88,7 +88,7 @@ bool lists_still_accepted(const Quadtree& tree, const InteractionLists& lists) {
           for (const std::int32_t* s = lists.m2l.begin(t); ok && s != lists.m2l.end(t); ++s) {
             const Cell& S = tree.cells[*s];
             const double dx = S.cx - T.cx, dy = S.cy - T.cy;
-            ok = accepts(S.src_radius, T.tgt_radius, std::sqrt(dx * dx + dy * dy), lists.theta);
+            ok = accepts(S, T, std::sqrt(dx * dx + dy * dy), lists.theta);
           }
         }
         return ok;

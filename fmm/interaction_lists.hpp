@@ -37,6 +37,11 @@ struct InteractionLists {
 inline bool accepts(double r_src, double r_tgt, double d, double theta) {
   return r_src <= theta * (d - r_tgt) && r_tgt <= theta * (d - r_src);
 }
+/// The rule for two cells, and no target cell reaching into a source group's zone
+/// (Cell::src_reach, tree.hpp): such pairs go down to the leaves' near field.
+inline bool accepts(const Cell& S, const Cell& T, double d, double theta) {
+  return accepts(S.src_radius, T.tgt_radius, d, theta) && d - T.tgt_radius >= S.src_reach;
+}
 
 /// Builds the lists for a convergence ratio 0 < theta < 1 (smaller is more accurate per
 /// term and more work). Deterministic and independent of the thread count.

@@ -148,10 +148,12 @@ void gather_points(PointsView p, const std::vector<std::int32_t>& index, std::ve
   });
 }
 
-// Sorts points by Morton key (ties in input order); returns the keys in sorted order
-// and fills the sorted coordinates and the permutation.
-std::vector<std::uint64_t> sort_points(PointsView p, const Frame& f, std::vector<double>& xs,
-                                       std::vector<double>& ys, std::vector<std::int32_t>& index) {
+// Sorts points by the Morton keys of `keys` (the points themselves, or their groups' key
+// points; ties in input order); returns the keys in sorted order and fills the sorted
+// coordinates of `p` and the permutation.
+std::vector<std::uint64_t> sort_points(PointsView p, PointsView keys_at, const Frame& f,
+                                       std::vector<double>& xs, std::vector<double>& ys,
+                                       std::vector<std::int32_t>& index) {
   const std::size_t n = p.size();
   std::vector<std::uint64_t> keys(n);
   index.resize(n);
@@ -159,8 +161,8 @@ std::vector<std::uint64_t> sort_points(PointsView p, const Frame& f, std::vector
   const double top = static_cast<double>((1ULL << max_tree_level) - 1);
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 4096), [&](const auto& r) {
     for (std::size_t i = r.begin(); i < r.end(); ++i) {
-      const double qx = std::clamp(std::floor((p.x[i] - f.x0) * scale), 0.0, top);
-      const double qy = std::clamp(std::floor((p.y[i] - f.y0) * scale), 0.0, top);
+      const double qx = std::clamp(std::floor((keys_at.x[i] - f.x0) * scale), 0.0, top);
+      const double qy = std::clamp(std::floor((keys_at.y[i] - f.y0) * scale), 0.0, top);
       const auto ix = static_cast<std::uint64_t>(qx), iy = static_cast<std::uint64_t>(qy);
       keys[i] = spread_bits(ix) | (spread_bits(iy) << 1);
       index[i] = static_cast<std::int32_t>(i);
@@ -176,6 +178,45 @@ std::int32_t lower(const std::vector<std::uint64_t>& keys, std::int32_t begin, s
                    std::uint64_t k) {
   return static_cast<std::int32_t>(std::lower_bound(keys.begin() + begin, keys.begin() + end, k) -
                                    keys.begin());
+}
+
+// Cell::src_reach: for a leaf the farthest zone of its groups from its centre, for a
+// parent the bound through its children.
+double group_reach(const Quadtree& t, const Cell& cell) {
+  if (t.group_of.empty()) return 0;
+  double reach = 0;
+  if (cell.is_leaf()) {
+    for (std::int32_t i = cell.src_begin; i < cell.src_end;) {
+      const std::int32_t g = t.group_of[i];
+      if (g < 0) {
+        ++i;
+        continue;
+      }
+      const TreeGroup& G = t.groups[g];
+      reach = std::max(reach, std::hypot(G.x - cell.cx, G.y - cell.cy) + G.zone);
+      i = G.src_end;
+    }
+    return reach;
+  }
+  for (std::int32_t k = cell.child_begin; k < cell.child_end; ++k) {
+    const Cell& ch = t.cells[k];
+    if (ch.src_reach > 0)
+      reach = std::max(reach, std::hypot(ch.cx - cell.cx, ch.cy - cell.cy) + ch.src_reach);
+  }
+  return reach;
+}
+
+// The groups' key points and zones, checked and stored in tree order.
+void set_group_keys(Quadtree& t, const SourceGroups& g) {
+  if (g.x.size() != g.size() || g.y.size() != g.size() || g.zone.size() != g.size())
+    throw std::invalid_argument("fmm: " + std::to_string(g.size()) +
+                                " source groups need as many key points and zones");
+  for (std::size_t k = 0; k < g.size(); ++k) {
+    if (!std::isfinite(g.x[k]) || !std::isfinite(g.y[k]) || !(g.zone[k] >= 0))
+      throw std::invalid_argument("fmm: source group " + std::to_string(k) +
+                                  " has a non-finite key point or a zone that is not >= 0");
+    t.groups[k].x = g.x[k], t.groups[k].y = g.y[k], t.groups[k].zone = g.zone[k];
+  }
 }
 
 // Radii, bottom-up: exact for leaves, for a parent the tighter of the bound through its
@@ -225,6 +266,7 @@ void set_radii(Quadtree& t) {
             }
             cell.src_radius = rs;
             cell.tgt_radius = rt;
+            cell.src_reach = group_reach(t, cell);
           }
         });
   }
@@ -232,7 +274,8 @@ void set_radii(Quadtree& t) {
 
 }  // namespace
 
-Quadtree build_quadtree(PointsView sources, PointsView targets, int leaf_size) {
+Quadtree build_quadtree(PointsView sources, PointsView targets, int leaf_size,
+                        const SourceGroups& groups) {
   if (leaf_size < 1) throw std::invalid_argument("fmm: leaf_size must be at least 1");
   if (sources.size() > static_cast<std::size_t>(std::numeric_limits<std::int32_t>::max()) ||
       targets.size() > static_cast<std::size_t>(std::numeric_limits<std::int32_t>::max()))
@@ -258,9 +301,47 @@ Quadtree build_quadtree(PointsView sources, PointsView targets, int leaf_size) {
     f = {cx - 0.5 * side, cy - 0.5 * side, side};
   }
 
-  const std::vector<std::uint64_t> skeys = sort_points(sources, f, t.src_x, t.src_y, t.src_index);
+  // A group's sources sort by its key point: they share one Morton key.
+  const std::size_t ng = groups.size();
+  std::vector<double> kx, ky;
+  PointsView source_keys = sources;
+  if (ng > 0) {
+    if (!t.self) throw std::invalid_argument("fmm: source groups need self-interaction");
+    const auto& b = groups.begin;
+    for (std::size_t k = 0; k < ng; ++k)
+      if (b[k] > b[k + 1]) throw std::invalid_argument("fmm: source group offsets must ascend");
+    if (b.back() > sources.size())
+      throw std::invalid_argument("fmm: source groups reach past the " +
+                                  std::to_string(sources.size()) + " sources");
+    t.groups.resize(ng);
+    set_group_keys(t, groups);
+    kx.assign(sources.x.begin(), sources.x.end());
+    ky.assign(sources.y.begin(), sources.y.end());
+    for (std::size_t k = 0; k < ng; ++k)
+      for (std::uint32_t i = b[k]; i < b[k + 1]; ++i) kx[i] = groups.x[k], ky[i] = groups.y[k];
+    source_keys = {kx, ky};
+  }
+  const std::vector<std::uint64_t> skeys =
+      sort_points(sources, source_keys, f, t.src_x, t.src_y, t.src_index);
   std::vector<std::uint64_t> tkeys;
-  if (!t.self) tkeys = sort_points(targets, f, t.tgt_x, t.tgt_y, t.tgt_index);
+  if (!t.self) tkeys = sort_points(targets, targets, f, t.tgt_x, t.tgt_y, t.tgt_index);
+  if (ng > 0) {
+    // Each source's group in tree order, and each group's (contiguous) run there.
+    t.group_of.assign(t.src_x.size(), -1);
+    for (auto& G : t.groups) G.src_begin = std::numeric_limits<std::int32_t>::max(), G.src_end = 0;
+    for (std::size_t i = 0; i < t.src_x.size(); ++i) {
+      const auto j = static_cast<std::uint32_t>(t.src_index[i]);
+      const auto it = std::upper_bound(groups.begin.begin(), groups.begin.end(), j);
+      const auto g = static_cast<std::int32_t>(it - groups.begin.begin()) - 1;
+      if (g < 0 || std::size_t(g) >= ng || j >= groups.begin[std::size_t(g) + 1]) continue;
+      t.group_of[i] = g;
+      TreeGroup& G = t.groups[std::size_t(g)];
+      G.src_begin = std::min(G.src_begin, std::int32_t(i));
+      G.src_end = std::max(G.src_end, std::int32_t(i) + 1);
+    }
+    for (auto& G : t.groups)
+      if (G.src_end == 0) G.src_begin = 0;  // an empty group
+  }
   const std::vector<std::uint64_t>& tk = t.self ? skeys : tkeys;
 
   // Level-by-level construction. prefix[c] is the Morton prefix of cell c at its level.
@@ -286,6 +367,10 @@ Quadtree build_quadtree(PointsView sources, PointsView targets, int leaf_size) {
         auto& s = split[c - b];
         s.fill(-1);
         if (cell.n_src() <= leaf_size && cell.n_tgt() <= leaf_size) continue;
+        // With groups, one key point left (a group, and whatever coincides with its key)
+        // cannot be split.
+        if (ng > 0 && cell.n_src() > 0 && skeys[cell.src_begin] == skeys[cell.src_end - 1])
+          continue;
         for (int q = 0; q <= 4; ++q) {
           const std::uint64_t k = ((prefix[c] << 2) + q) << shift;
           s[q] = q == 4 ? cell.src_end : lower(skeys, cell.src_begin, cell.src_end, k);
@@ -327,7 +412,11 @@ Quadtree build_quadtree(PointsView sources, PointsView targets, int leaf_size) {
   return t;
 }
 
-void move_points(Quadtree& t, PointsView sources, PointsView targets) {
+void move_points(Quadtree& t, PointsView sources, PointsView targets, const SourceGroups& groups) {
+  if (groups.size() != t.groups.size())
+    throw std::invalid_argument("fmm: move_points needs the tree's " +
+                                std::to_string(t.groups.size()) + " source groups, got " +
+                                std::to_string(groups.size()));
   if (sources.size() != t.n_src() || (!t.self && targets.size() != t.n_tgt()) ||
       (t.self && targets.size() != 0))
     throw std::invalid_argument("fmm: move_points needs the points the tree was built on, " +
@@ -337,6 +426,7 @@ void move_points(Quadtree& t, PointsView sources, PointsView targets) {
   check_finite(targets, "target");
   gather_points(sources, t.src_index, t.src_x, t.src_y);
   if (!t.self) gather_points(targets, t.tgt_index, t.tgt_x, t.tgt_y);
+  if (!t.groups.empty()) set_group_keys(t, groups);
   set_radii(t);
 }
 

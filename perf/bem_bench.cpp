@@ -62,7 +62,7 @@ int main(int argc, char** argv) {
   unsigned seed = 1;
   double tolerance = 0, cluster_gap = 0, fraction = 0, resolution = 1;
   bool reference = false, solve_only = false, no_mean_completion = false, no_cross_checks = false,
-       no_relax = false;
+       no_relax = false, no_circle_series = false;
   std::string disc = "fourier", positions;
   int cluster_size = 8, nodes = 0;
   std::size_t cluster_unknowns = 256;
@@ -100,6 +100,9 @@ int main(int argc, char** argv) {
                "saves)");
   app.add_flag("--no-mean-completion", no_mean_completion,
                "solve without the mean-mode completion (to measure what it saves)");
+  app.add_flag("--no-circle-series", no_circle_series,
+               "the particles' near field as point sums plus the near matrix's corrections "
+               "(the path before 2026-12-25), not each circle's series in the FMM");
   app.add_flag("--reference", reference,
                "also solve at accuracy/1000 (fourier) and report the force error against it");
   app.add_flag("--solve-only", solve_only,
@@ -128,6 +131,7 @@ int main(int argc, char** argv) {
                                       .cluster_unknowns = cluster_unknowns,
                                       .mean_completion = !no_mean_completion,
                                       .relax_products = !no_relax,
+                                      .circle_series = !no_circle_series,
                                       .cross_checks = !no_cross_checks,
                                       .scheduler = sched});
     setup.push_back(since(t0));
@@ -173,6 +177,7 @@ int main(int argc, char** argv) {
       {"gmres_iterations", last.gmres_iterations},
       {"operator_products", last.operator_products},
       {"relax_products", !no_relax},
+      {"circle_series", !no_circle_series},
       {"mean_fmm_terms", last.mean_fmm_terms},
       {"cluster_gap", cluster_gap},
       {"resolution", resolution},
@@ -209,9 +214,12 @@ int main(int argc, char** argv) {
         {"observables", last.times.observables}}}};
   if (reference) {
     // Force error: max_k |F_k - F_ref_k| / max_k |F_ref_k|, the reference a Fourier solve
-    // at a thousandth of the accuracy.
+    // at a thousandth of the accuracy, its near field the other way (point sums and
+    // corrections), so that it checks the circles' series too.
     const auto ref =
-        mrf::bem::Solver(problem, {.accuracy = accuracy * 1e-3, .scheduler = sched}).solve();
+        mrf::bem::Solver(problem,
+                         {.accuracy = accuracy * 1e-3, .circle_series = false, .scheduler = sched})
+            .solve();
     double num = 0, den = 0;
     for (std::size_t k = 0; k < ref.forces.size(); ++k) {
       num = std::max(num, std::hypot(last.forces[k][0] - ref.forces[k][0],

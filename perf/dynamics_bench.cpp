@@ -25,7 +25,7 @@ int main(int argc, char** argv) {
   double t_end = 0.5, accuracy = 1e-3, tolerance = 1e-2, error_cap = 3, stage_accuracy = 0,
          contact_margin = 0;
   unsigned long seed = 1;
-  bool trace = false;
+  bool trace = false, no_circle_series = false;
   int cluster_size = 8;
   std::size_t cluster_unknowns = 256;
   double reuse_shift = 0.05, cluster_gap = 0, fmm_reuse_shift = 0.1, resolution = 1;
@@ -37,6 +37,9 @@ int main(int argc, char** argv) {
   app.add_option("--max-steps", max_steps, "stop after this many accepted steps");
   app.add_option("--threads", threads, "worker threads");
   app.add_option("--accuracy", accuracy, "force accuracy of each solve");
+  app.add_flag("--no-circle-series", no_circle_series,
+               "the particles' near field as point sums plus the near matrix's corrections "
+               "(the path before 2026-12-25)");
   app.add_option("--tolerance", tolerance, "local error per step, R");
   app.add_option("--resolution", resolution,
                  "multiplies every particle's nodes (2: twice the resolution)");
@@ -102,6 +105,7 @@ int main(int argc, char** argv) {
        .cluster_unknowns = cluster_unknowns,
        .cluster_reuse_shift = reuse_shift,
        .fmm_reuse_shift = fmm_reuse_shift,
+       .circle_series = !no_circle_series,
        .threads = threads},
       {.integrator = integrator == "rkc2"       ? mrf::dynamics::Integrator::rkc2
                      : integrator == "adaptive" ? mrf::dynamics::Integrator::adaptive
@@ -214,6 +218,7 @@ int main(int argc, char** argv) {
       {"box", box},
       {"threads", threads},
       {"accuracy", accuracy},
+      {"circle_series", !no_circle_series},
       {"tolerance", tolerance},
       {"integrator", integrator},
       {"error_norm", error_norm},

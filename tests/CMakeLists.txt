@@ -21,6 +21,7 @@ mrfluid_test(test_task_graph engine/test_task_graph.cpp)
 mrfluid_test(test_fmm_schedule engine/test_fmm_schedule.cpp)
 mrfluid_test(test_fmm_accuracy engine/test_fmm_accuracy.cpp)
 mrfluid_test(test_fmm_edge_cases engine/test_fmm_edge_cases.cpp)
+mrfluid_test(test_fmm_circles engine/test_fmm_circles.cpp)
 mrfluid_test(test_engine_buffer engine/test_buffer.cpp)
 # The output worker needs the engine alone, so that CI's ThreadSanitizer build
 # (scripts/test.sh) compiles little besides it.

@@ -176,6 +176,35 @@ TEST_CASE("many particles: the forces meet the accuracy asked, warm starts conve
   }
 }
 
+TEST_CASE("the circles' series in the FMM against point sums and the near matrix") {
+  // Two ways to the same exact integrals near the particles: each circle's series in the
+  // FMM (the default) and the nodes as points corrected by the near matrix. Each is
+  // checked against the other's solve at a thousandth of the accuracy.
+  const auto p = random_box(40, 24, 16, 7);  // area fraction 0.33
+  for (bool series : {true, false}) {
+    CAPTURE(series);
+    const auto ref = Solver(p, {.accuracy = 1e-9, .circle_series = !series, .threads = 2}).solve();
+    double fmax = 0;
+    for (const auto& f : ref.forces) fmax = std::max(fmax, std::hypot(f[0], f[1]));
+    for (double acc : {1e-3, 1e-6}) {
+      CAPTURE(acc);
+      const auto r = Solver(p, {.accuracy = acc, .circle_series = series, .threads = 2}).solve();
+      double err = 0;
+      for (std::size_t k = 0; k < r.forces.size(); ++k)
+        err = std::max(
+            err, std::hypot(r.forces[k][0] - ref.forces[k][0], r.forces[k][1] - ref.forces[k][1]));
+      CHECK(err < acc * fmax);
+      CHECK(std::abs(*r.mu_eff - *ref.mu_eff) < acc);
+      CHECK(std::abs(*r.mu_eff_flux - *ref.mu_eff) < acc);
+      double sterr = 0;  // the stress formula of the forces, too (SPEC §3.1)
+      for (std::size_t k = 0; k < r.forces.size(); ++k)
+        sterr = std::max(sterr, std::hypot(r.forces_stress[k][0] - ref.forces[k][0],
+                                           r.forces_stress[k][1] - ref.forces[k][1]));
+      CHECK(sterr < acc * fmax);
+    }
+  }
+}
+
 TEST_CASE("mean completion: no more iterations, the same forces, zero-mean densities") {
   const auto p = random_box(300, 60, 50, 3);  // area fraction 0.31
   const double acc = 1e-3;

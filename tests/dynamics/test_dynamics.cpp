@@ -461,7 +461,10 @@ TEST_CASE("the rms error norm: longer steps where few particles move, gap_min he
 
 // Simulation::on_attempt: every attempt, accepted or rejected, with the error the
 // controller judged, max(rms, largest / cap) of the particles' errors it reports; only
-// the moving pair can hold the steps; and listening changes nothing.
+// the moving pair can hold the steps; and listening changes nothing. "Hold" counts the
+// attempts whose error is at least 1e-3 of the tolerance: the first step, of 4e-6 tau,
+// errs by 1e-13 everywhere, round-off, and which particle is largest there is chance
+// (the still ones were, once the circles' series came into the FMM).
 TEST_CASE("on_attempt reports every attempt with the particle errors the controller judged") {
   bem::Problem p = free_pair(0.6, true);
   for (int i = 0; i < 18; ++i)
@@ -475,7 +478,7 @@ TEST_CASE("on_attempt reports every attempt with the particle errors the control
   Simulation quiet(p, fast, o);
   quiet.run();
   Simulation s(p, fast, o);
-  long attempts = 0, accepted = 0, estimated = 0, held_by_pair = 0;
+  long attempts = 0, accepted = 0, estimated = 0, holding = 0, held_by_pair = 0;
   s.on_attempt([&](const Simulation::AttemptReport& r) {
     ++attempts, accepted += r.accepted;
     CHECK(r.t >= 0);
@@ -495,6 +498,8 @@ TEST_CASE("on_attempt reports every attempt with the particle errors the control
         std::max(std::sqrt(squares / double(r.particle_errors.size())), largest / o.error_cap);
     CHECK(r.error == doctest::Approx(judged).epsilon(1e-12));
     CHECK(r.accepted == (r.error <= o.tolerance));
+    if (r.error < 1e-3 * o.tolerance) return;
+    ++holding;
     held_by_pair += worst < 2;
   });
   s.run();
@@ -502,7 +507,8 @@ TEST_CASE("on_attempt reports every attempt with the particle errors the control
   CHECK(attempts == s.observables().step + s.observables().rejected);
   CHECK(accepted == s.observables().step);
   CHECK(estimated > 0);
-  CHECK(held_by_pair == estimated);
+  CHECK(holding > estimated / 2);
+  CHECK(held_by_pair == holding);
   CHECK(s.problem().particles[0].x == quiet.problem().particles[0].x);
   CHECK(s.observables().step == quiet.observables().step);
 }
