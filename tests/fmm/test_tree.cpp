@@ -30,7 +30,7 @@ void check_tree(const Quadtree& t, std::size_t ns, std::size_t nt) {
       if (cell.is_leaf()) {
         src_in_leaves += cell.n_src();
         tgt_in_leaves += cell.n_tgt();
-        if (cell.level < max_tree_level) {
+        if (cell.level < max_tree_level && t.groups.empty()) {
           CHECK(cell.n_src() <= t.leaf_size);
           CHECK(cell.n_tgt() <= t.leaf_size);
         }
@@ -46,8 +46,12 @@ void check_tree(const Quadtree& t, std::size_t ns, std::size_t nt) {
       }
       for (std::int32_t i = cell.src_begin; i < cell.src_end; ++i) {
         const double dx = t.src_x[i] - cell.cx, dy = t.src_y[i] - cell.cy;
-        CHECK(std::abs(dx) <= cell.half * (1 + 1e-12));
-        CHECK(std::abs(dy) <= cell.half * (1 + 1e-12));
+        // A group's points sort by its key point: they may lie outside the square, never
+        // outside the radius.
+        if (t.groups.empty() || t.group_of[i] < 0) {
+          CHECK(std::abs(dx) <= cell.half * (1 + 1e-12));
+          CHECK(std::abs(dy) <= cell.half * (1 + 1e-12));
+        }
         CHECK(std::hypot(dx, dy) <= cell.src_radius * (1 + 1e-12) + 1e-300);
       }
     }
@@ -154,4 +158,79 @@ TEST_CASE("quadtree: moved points keep their cells, and radii that bound them") 
   CHECK_FALSE(lists_still_accepted(t, L));
   CHECK_THROWS_AS(move_points(t, {std::span(q.x).first(10), std::span(q.y).first(10)}, {}),
                   std::invalid_argument);
+}
+
+TEST_CASE("quadtree: source groups stay whole in one leaf, in order; their zones reach") {
+  // Circles of 40-120 points each (leaf size 16, so a group alone overfills a leaf), some
+  // nearly touching, among free points.
+  std::vector<double> x, y, kx, ky, zone;
+  std::vector<std::uint32_t> begin;
+  const int sizes[] = {40, 64, 120};
+  for (int k = 0; k < 12; ++k) {
+    const double cx = 2.04 * (k % 4), cy = 2.5 * (k / 4);
+    begin.push_back(std::uint32_t(x.size()));
+    kx.push_back(cx), ky.push_back(cy), zone.push_back(1.2 + 0.1 * k);
+    const int n = sizes[k % 3];
+    for (int j = 0; j < n; ++j)
+      x.push_back(cx + std::cos(0.3 + 2 * M_PI * j / n)),
+          y.push_back(cy + std::sin(0.3 + 2 * M_PI * j / n));
+  }
+  begin.push_back(std::uint32_t(x.size()));
+  for (int j = 0; j < 300; ++j) x.push_back(-2 + 0.04 * j), y.push_back(-1.5);  // a wall
+  const SourceGroups groups{begin, kx, ky, zone};
+  const Quadtree t = build_quadtree({x, y}, {}, 16, groups);
+  check_tree(t, x.size(), x.size());
+  REQUIRE(t.groups.size() == 12);
+  for (std::size_t k = 0; k < 12; ++k) {
+    const TreeGroup& G = t.groups[k];
+    CHECK(G.src_end - G.src_begin == std::int32_t(begin[k + 1] - begin[k]));
+    for (std::int32_t i = G.src_begin; i < G.src_end; ++i) {
+      CHECK(t.group_of[i] == std::int32_t(k));
+      CHECK(t.src_index[i] == std::int32_t(begin[k]) + (i - G.src_begin));  // caller order
+    }
+  }
+  // A leaf of free points alone keeps the size limit.
+  for (const Cell& c : t.cells)
+    if (c.is_leaf() && std::all_of(t.group_of.begin() + c.src_begin, t.group_of.begin() + c.src_end,
+                                   [](std::int32_t g) { return g < 0; }))
+      CHECK(c.n_src() <= 16);
+  // Every leaf holds whole groups, and reaches as far as their zones.
+  for (const Cell& c : t.cells) {
+    if (!c.is_leaf()) continue;
+    for (std::int32_t i = c.src_begin; i < c.src_end; ++i) {
+      const std::int32_t g = t.group_of[i];
+      if (g < 0) continue;
+      CHECK(t.groups[g].src_begin >= c.src_begin);
+      CHECK(t.groups[g].src_end <= c.src_end);
+      CHECK(c.src_reach >= std::hypot(kx[g] - c.cx, ky[g] - c.cy) + zone[g] - 1e-12);
+    }
+  }
+  // No accepted M2L reaches into a zone: every target of the target cell is outside
+  // every zone of the source cell's groups.
+  const auto lists = build_interaction_lists(t, 0.5);
+  for (std::size_t c = 0; c < t.cells.size(); ++c)
+    for (const std::int32_t* s = lists.m2l.begin(c); s != lists.m2l.end(c); ++s) {
+      const Cell &T = t.cells[c], &S = t.cells[*s];
+      for (std::int32_t i = S.src_begin; i < S.src_end; ++i) {
+        const std::int32_t g = t.group_of[i];
+        if (g < 0) continue;
+        for (std::int32_t j = T.tgt_begin; j < T.tgt_end; ++j)
+          CHECK(std::hypot(t.src_x[j] - kx[g], t.src_y[j] - ky[g]) >= zone[g]);
+      }
+    }
+  // Moving the groups moves their key points and zones.
+  std::vector<double> x2 = x, kx2 = kx, zone2 = zone;
+  for (auto& v : x2) v += 0.01;
+  for (auto& v : kx2) v += 0.01;
+  for (auto& v : zone2) v *= 1.5;
+  Quadtree m = t;
+  move_points(m, {x2, y}, {}, {begin, kx2, ky, zone2});
+  CHECK(m.groups[3].x == kx2[3]);
+  CHECK(m.groups[3].zone == zone2[3]);
+  CHECK_FALSE(lists_still_accepted(m, lists));  // the zones grew by half
+  CHECK_THROWS_AS(move_points(m, {x2, y}, {}), std::invalid_argument);
+  // Malformed groups are refused.
+  std::vector<std::uint32_t> bad = begin;
+  bad.back() = std::uint32_t(x.size() + 1);
+  CHECK_THROWS_AS(build_quadtree({x, y}, {}, 16, {bad, kx, ky, zone}), std::invalid_argument);
 }
