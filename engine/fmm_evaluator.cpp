@@ -499,7 +499,7 @@ void FmmEvaluator::Plan::set_up_circles(const FmmCircles& circles) {
     series_at[k + 1] = series_at[k] + std::size_t(circle_terms[k]);
   }
   series.assign(series_at.back());
-  series_tables.resize(512);
+  series_tables.resize(513);  // terms n / 2 + 1 <= 512
   for (int t : circle_terms)
     if (!series_tables[std::size_t(t)])
       series_tables[std::size_t(t)] = std::make_unique<fmm::ExpansionTables>(t);
