@@ -73,8 +73,10 @@ struct FmmEvaluator::Plan {
   std::vector<std::uint32_t> free_offset;
   std::vector<fmm::SourceRange> free_runs;
   std::vector<std::unique_ptr<fmm::ExpansionTables>> series_tables;  // by terms
+  std::vector<std::unique_ptr<fmm::CircleTable>> circle_tables;      // by nodes
   engine::detail::Buffer<complex> series;
   double eps = 0, eval_eps = 0;  // the plan's accuracy, and this evaluation's
+  double eval_log = 0;           // fmm::order_log(eval_eps)
   bool on_circles() const { return !tree.groups.empty(); }
   std::span<complex> series_of(std::int32_t k) {
     return {series.data() + series_at[k], static_cast<std::size_t>(circle_terms[k])};
@@ -221,12 +223,9 @@ struct FmmEvaluator::Plan {
       if (!has_charge || G.src_end <= G.src_begin) continue;
       const auto b = static_cast<std::size_t>(G.src_begin);
       const auto n = static_cast<std::size_t>(G.src_end - G.src_begin);
-      const fmm::SourceBlock src{std::span(tree.src_x).subspan(b, n),
-                                 std::span(tree.src_y).subspan(b, n),
-                                 std::span(charge).subspan(b, n),
-                                 {},
-                                 {}};
-      fmm::p2m(*series_tables[std::size_t(circle_terms[k])], src, G.x, G.y, circle_radius[k], a);
+      // The nodes in the caller's order, equally spaced from the first one's angle.
+      const double theta0 = std::atan2(tree.src_y[b] - G.y, tree.src_x[b] - G.x);
+      fmm::circle_p2m(*circle_tables[n], std::span(charge).subspan(b, n), theta0, a);
       a.back() *= 0.5;
     }
   }
@@ -336,8 +335,9 @@ struct FmmEvaluator::Plan {
         const fmm::TreeGroup& G = tree.groups[k];
         const double R = circle_radius[k];
         int terms = circle_terms[k];
-        const double gap = std::hypot(G.x - T.cx, G.y - T.cy) - T.tgt_radius;
-        if (gap > R) terms = std::min(terms, fmm::order_for(eval_eps, R / gap) + 1);
+        const double dx = G.x - T.cx, dy = G.y - T.cy;
+        const double gap = std::sqrt(dx * dx + dy * dy) - T.tgt_radius;
+        if (gap > R) terms = std::min(terms, fmm::order_for_log(eval_log, R / gap) + 1);
         auto apply = [&](std::size_t b, std::size_t n) {
           output_runs(b, n, leaf, [&](std::size_t j, std::size_t m, std::uint8_t want) {
             fmm::m2p(*series_tables[std::size_t(circle_terms[k])], series_of(k), terms, G.x, G.y, R,
@@ -500,9 +500,13 @@ void FmmEvaluator::Plan::set_up_circles(const FmmCircles& circles) {
   }
   series.assign(series_at.back());
   series_tables.resize(513);  // terms n / 2 + 1 <= 512
-  for (int t : circle_terms)
+  circle_tables.resize(1023);
+  for (int t : circle_terms) {
     if (!series_tables[std::size_t(t)])
       series_tables[std::size_t(t)] = std::make_unique<fmm::ExpansionTables>(t);
+    const auto n = std::size_t(2 * (t - 1));
+    if (!circle_tables[n]) circle_tables[n] = std::make_unique<fmm::CircleTable>(int(n), t);
+  }
   // The circles by their place in the tree, and each leaf's share of them and of the
   // free sources.
   circle_order.resize(nc);
@@ -612,6 +616,7 @@ void FmmEvaluator::evaluate(fmm::StrengthsView s, std::span<double> potential,
   Plan& P = *plan_;
   last_order_ = order_for(eps);
   P.eval_eps = std::max(eps, P.eps);
+  P.eval_log = fmm::order_log(P.eval_eps);
   if (P.on_circles() && !s.dipole.empty() && !P.declared)
     throw std::invalid_argument(
         "fmm: a plan on circles takes dipoles only where strengths_at() declares them (the "

@@ -1,10 +1,12 @@
 #include <algorithm>
 #include <cassert>
 #include <cmath>
+#include <cstdint>
 #include <cstring>
 #include <mrfluid/fmm/detail/clones.hpp>
 #include <mrfluid/fmm/detail/scratch.hpp>
 #include <mrfluid/fmm/expansions.hpp>
+#include <numbers>
 #include <type_traits>
 
 namespace mrf::fmm {
@@ -365,6 +367,34 @@ void l2p(const ExpansionTables& t, std::span<const complex> b, double cx, double
   }
 }
 
+CircleTable::CircleTable(int n_, int terms_)
+    : n(n_), terms(terms_), re(std::size_t(n_) * terms_), im(std::size_t(n_) * terms_) {
+  for (int k = 0; k < terms; ++k)
+    for (int j = 0; j < n; ++j) {
+      // The angle reduced to one turn first: jk up to 5e5 would lose digits in 2 pi jk/n.
+      const double a = 2 * std::numbers::pi * double((std::int64_t(j) * k) % n) / n;
+      re[std::size_t(k) * n + j] = std::cos(a), im[std::size_t(k) * n + j] = std::sin(a);
+    }
+}
+
+MRF_KERNEL_CLONES void circle_p2m(const CircleTable& t, std::span<const double> q, double theta0,
+                                  std::span<complex> a) {
+  const int n = t.n;
+  assert(q.size() == std::size_t(n) && a.size() >= std::size_t(t.terms));
+  const double* __restrict qs = q.data();
+  const complex turn = std::polar(1.0, theta0);
+  complex rot = 1.0;  // e^{ik theta0}
+  for (int k = 0; k < t.terms; ++k) {
+    const double* __restrict c = t.re.data() + std::size_t(k) * n;
+    const double* __restrict s = t.im.data() + std::size_t(k) * n;
+    double sr = 0, si = 0;
+#pragma omp simd reduction(+ : sr, si)
+    for (int j = 0; j < n; ++j) sr += qs[j] * c[j], si += qs[j] * s[j];
+    a[std::size_t(k)] = k == 0 ? complex(sr, 0.0) : -(1.0 / k) * rot * complex(sr, si);
+    rot *= turn;
+  }
+}
+
 // The multipole's series in zeta = s / (z - c), as l2p's in rho: F' = (zeta / s) (a_0 -
 // zeta Q(zeta)) with Q = sum_{k>=1} k â_k zeta^(k-1), and for the potential G = zeta H,
 // H = sum_{k>=1} â_k zeta^(k-1), beside it. NV vectors of 8 targets advance their chains
@@ -433,7 +463,11 @@ MRF_KERNEL_CLONES void m2p_batch(const complex* a, const complex* ka, int terms,
 void m2p(const ExpansionTables& t, std::span<const complex> a, int terms, double cx, double cy,
          double s, std::span<const double> tx, std::span<const double> ty, std::span<double> pot,
          std::span<double> gx, std::span<double> gy) {
-  constexpr std::size_t batch = 32;
+  // Batches of at most 32 targets, as even as whole vectors allow: 72 targets as three of
+  // 24 (three chains each) rather than 32, 32 and 8, whose single chain waits on its own
+  // multiply-adds (a fifth of the series' time in the 30 % case's profile).
+  const std::size_t vectors = (tx.size() + 7) / 8, batches = (vectors + 3) / 4;
+  const std::size_t batch = batches ? 8 * ((vectors + batches - 1) / batches) : 8;
   terms = std::clamp(terms, 1, t.p);
   // a_0 is the sources' total charge, real (p2m), so Re(a_0 log(z - c)) = a_0 log|z - c|.
   detail::ComplexScratch<512> scratch;  // k â_k

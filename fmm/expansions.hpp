@@ -60,6 +60,20 @@ void l2p(const ExpansionTables& t, std::span<const complex> local, double cx, do
          std::span<const double> tx, std::span<const double> ty, std::span<double> pot,
          std::span<double> gx, std::span<double> gy);
 
+/// The n-th roots of unity to the powers 0..terms-1: [k n + j] = e^{2 pi i jk / n}.
+struct CircleTable {
+  CircleTable(int n, int terms);
+  int n, terms;
+  std::vector<double> re, im;
+};
+
+/// p2m about the centre, scale R, of n charges equally spaced on a circle of radius R, q_j
+/// at c + R e^{i(theta0 + 2 pi j / n)}: â_0 = sum q_j, â_k = -(1/k) e^{ik theta0} sum_j q_j
+/// e^{2 pi i jk / n}, for k < t.terms (set, not added). The sums from the table, not from
+/// p2m's powers: a third of the arithmetic, and no rounding carried from power to power.
+void circle_p2m(const CircleTable& t, std::span<const double> q, double theta0,
+                std::span<complex> multipole);
+
 /// Multipole expansion -> potential and gradient at targets outside its disc (added):
 ///   F = a_0 log(z - c) + sum_{k=1}^{p-1} â_k zeta^k,   zeta = s / (z - c).
 /// The near field of a source whose expansion is exact at every distance outside it: a

@@ -9,8 +9,15 @@ namespace mrf::fmm {
 // of potential and gradient is about 0.03 theta^p: random phases cancel most of the
 // worst-case bound. The order asks for 0.1 theta^p <= eps, a margin of three or more.
 int order_for(double eps, double theta) {
-  eps = std::clamp(eps, 1e-15, 1e-1);
-  return std::clamp(static_cast<int>(std::ceil(std::log(eps / 0.1) / std::log(theta))), 4, 64);
+  return order_for_log(order_log(eps), theta);
+}
+
+double order_log(double eps) {
+  return std::log(std::clamp(eps, 1e-15, 1e-1) / 0.1);
+}
+
+int order_for_log(double log_eps, double theta) {
+  return std::clamp(static_cast<int>(std::ceil(log_eps / std::log(theta))), 4, 64);
 }
 
 Parameters parameters_for(double eps) {

@@ -16,5 +16,9 @@ Parameters parameters_for(double eps);
 
 /// The expansion terms for accuracy eps at acceptance parameter theta (at least 4).
 int order_for(double eps, double theta);
+/// The same from order_log(eps) (= log(eps / 0.1), eps clamped as there), for callers that
+/// ask at one accuracy for many ratios: one logarithm each instead of two.
+double order_log(double eps);
+int order_for_log(double log_eps, double theta);
 
 }  // namespace mrf::fmm

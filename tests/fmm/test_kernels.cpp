@@ -333,3 +333,26 @@ TEST_CASE("m2p equals the multipole expansion summed one target at a time and th
   CHECK(err <= 1e-13 * max_abs(ur));
   CHECK(gerr <= 1e-13 * max_abs(gr));
 }
+
+TEST_CASE("circle_p2m equals p2m of charges equally spaced on a circle") {
+  std::mt19937_64 rng(10);
+  std::uniform_real_distribution<double> U(-1, 1);
+  const double cx = 0.4, cy = -1.2, R = 1.7, theta0 = 2.5;
+  for (int n : {2, 8, 30, 72, 144}) {
+    CAPTURE(n);
+    const int terms = n / 2 + 1;
+    std::vector<double> x(n), y(n), q(n);
+    for (int j = 0; j < n; ++j) {
+      x[j] = cx + R * std::cos(theta0 + 2 * M_PI * j / n);
+      y[j] = cy + R * std::sin(theta0 + 2 * M_PI * j / n);
+      q[j] = U(rng);
+    }
+    const ExpansionTables T(terms);
+    std::vector<complex> a(terms), b(terms, complex(7, 7));  // circle_p2m sets, not adds
+    p2m(T, {x, y, q, {}, {}}, cx, cy, R, a);
+    circle_p2m(CircleTable(n, terms), q, theta0, b);
+    double scale = 0;
+    for (auto v : a) scale = std::max(scale, std::abs(v));
+    for (int k = 0; k < terms; ++k) CHECK(std::abs(a[k] - b[k]) <= 1e-13 * scale);
+  }
+}
